@@ -26,6 +26,10 @@ from shoulder_fmu.errors import InputError
 
 BACKENDS = ("native", "osqp", "cvxpy")
 TOLERANCE = 1e-9  #: relative tolerance every backend is driven to (native defaults, sm_ipm_default_settings)
+ADMM_TOLERANCE = 1e-6  #: OSQP's own tolerance before polishing (see _solve_osqp)
+#: the OSQP backend's stationarity when the line search finds no descent (SPEC 8: objectives agree to 1e-6)
+STALL_TOLERANCE = 1e-7
+MIN_STEP = 1e-6  #: a step towards the QP solution shortened beyond this makes no progress
 
 
 @dataclass
@@ -129,7 +133,9 @@ def _solve_osqp(problem: Problem, max_qps: int = 60) -> Solution:
     (gradient 3 w x_k^2, curvature 6 w x_k, floored at 6 w 1e-3 so a muscle at zero keeps a cost), the QP
     (same constraints) is solved by OSQP warm-started from the previous QP with polishing (an exact
     active-set solution), and the step towards it is backtracked until the cubic decreases (Armijo). Stops
-    when the step and the objective change fall below TOLERANCE (relative)."""
+    when the objective's first-order change along the QP step, and its actual change, fall below TOLERANCE
+    (relative): the first is the SQP's estimate of the gap to the optimum. (The step itself is no test: a muscle whose
+    optimum is near zero, where the cubic has no curvature, approaches it only linearly.)"""
     import osqp
     import scipy.sparse as sp
 
@@ -150,34 +156,53 @@ def _solve_osqp(problem: Problem, max_qps: int = 60) -> Solution:
 
     qp = osqp.OSQP()
     P, q = model(x)
-    qp.setup(sp.triu(P, format="csc"), q, constraints, lower, upper, verbose=False, eps_abs=1e-10, eps_rel=1e-10,
-             polishing=True, warm_starting=True, max_iter=50000)
-    feasible_start = False
+    # ADMM only has to find the active set; polishing then solves the QP's KKT system on it exactly. Driving
+    # ADMM itself to 1e-10 takes it tens of thousands of iterations on the model's frames (PCSA spans 1e5 in
+    # the cost), so it runs to a loose tolerance, and to the tight one from the first QP whose solution did not
+    # polish or gave no descent (an imprecise active set).
+    qp.setup(sp.triu(P, format="csc"), q, constraints, lower, upper, verbose=False, eps_abs=ADMM_TOLERANCE,
+             eps_rel=ADMM_TOLERANCE, polishing=True, warm_starting=True, max_iter=50000)
+    feasible_start, tight = False, False
     for k in range(1, max_qps + 1):
         result = qp.solve(raise_error=False)  # statuses are mapped below
         status = osqp.SolverStatus(result.info.status_val)
         if status in (osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE, osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE_INACCURATE):
             return _finish(problem, x * tau, "infeasible", k, result.info.status)
-        if status not in (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE):
+        polished = result.info.status_polish == 1
+        if not polished and not tight:  # the same QP again, precisely
+            tight = _tighten(qp, result)
+            continue
+        if not polished and status not in (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE):
             return _finish(problem, x * tau, "numerical", k, result.info.status)
         target = np.clip(result.x, lo, hi)
         if not feasible_start:  # the first QP only finds a feasible point to descend from
-            step, feasible_start = target - x, True
-            x = target
+            x, feasible_start = target, True
         else:
             step = target - x
             gradient, alpha = 3.0 * w * x**2, 1.0
-            while f(x + alpha * step) > f(x) + 1e-4 * alpha * (gradient @ step) and alpha > 1e-8:
+            while f(x + alpha * step) > f(x) + 1e-4 * alpha * (gradient @ step) and alpha > MIN_STEP:
                 alpha *= 0.5
+            if alpha <= MIN_STEP and not tight:  # no descent towards an imprecise QP solution: the QP again, precisely
+                tight = _tighten(qp, result)
+                continue
+            if alpha <= MIN_STEP:  # nor towards a precise one: x is optimal to the precision OSQP resolves
+                converged = abs(gradient @ step) <= STALL_TOLERANCE * max(f(x), 1e-12)
+                return _finish(problem, x * tau, "converged" if converged else "numerical", k, "no descent left")
             previous = f(x)
             x = x + alpha * step
-            if np.max(np.abs(alpha * step)) <= TOLERANCE * max(np.max(np.abs(x)), 1.0) and \
-                    abs(previous - f(x)) <= TOLERANCE * max(f(x), 1e-12):
+            if abs(gradient @ step) <= TOLERANCE * max(f(x), 1e-12) and abs(previous - f(x)) <= TOLERANCE * max(f(x), 1e-12):
                 return _finish(problem, x * tau, "converged", k)
         P, q = model(x)
         qp.update(Px=sp.triu(P, format="csc").data, q=q)
         qp.warm_start(x=result.x, y=result.y)
     return _finish(problem, x * tau, "max_iter", max_qps, "QP limit reached")
+
+
+def _tighten(qp, result) -> bool:
+    """Switches OSQP to TOLERANCE, warm-started from ``result``."""
+    qp.update_settings(eps_abs=TOLERANCE, eps_rel=TOLERANCE)
+    qp.warm_start(x=result.x, y=result.y)
+    return True
 
 
 def _solve_cvxpy(problem: Problem) -> Solution:
