@@ -80,6 +80,18 @@ def test_native_matches_the_reference_backends_on_the_same_problems(native, back
     assert ((forces_n > 1.0) == (forces_r > 1.0))[np.abs(forces_n - 1.0) > tolerance].all()
 
 
+def test_osqp_converges_through_a_forward_reach():
+    """The frames of a reach that once ended OSQP's ADMM at its iteration limit (the costs span five orders of
+    magnitude): every frame converges and agrees with native."""
+    s = np.linspace(0.0, 1.0, 8)
+    task = make_task(n=len(s), dt=0.1, shoulder_plane_of_elevation_deg=90.0, shoulder_elevation_deg=5 + 85 * s,
+                     elbow_flexion_deg=90 - 80 * s, hand_force_z_N=-20.0)
+    native = sf.analyze(task, SUBJECT, sf.Options(dynamics=False))
+    reference = sf.analyze(task, SUBJECT, sf.Options(dynamics=False, solver="osqp"))
+    assert (reference.solver_status == 0).all()
+    np.testing.assert_allclose(reference.objective, native.objective, rtol=1e-6)
+
+
 def reach(plane_deg, loads=(0, 20, 40)):
     """A reach held at 90 deg elevation with a straight arm, in the given plane, holding downward loads."""
     return make_task(n=len(loads), dt=1.0, shoulder_plane_of_elevation_deg=plane_deg, shoulder_elevation_deg=80,
