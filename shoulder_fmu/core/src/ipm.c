@@ -443,6 +443,14 @@ static int certifies_infeasible(const sm_ipm_work* w, const double* y) {
     return margin > INFEASIBLE_TOL;
 }
 
+/* The certificate's margin is at most |A x - b|_2 + SIGN_TOL |x|_1 for the iterate x, which lies in the box
+ * (b^T y^ = y^T (b - A x) + (A^T y^)^T x): below INFEASIBLE_TOL no certificate can pass, so none is computed. */
+static int could_certify(const sm_ipm_work* w) {
+    double x1 = 0.0;
+    for (int j = 0; j < w->nb; j++) x1 += fabs(w->x[j]);
+    return sqrt(dot(w->res_primal, w->res_primal, w->r)) + SIGN_TOL * x1 > INFEASIBLE_TOL;
+}
+
 /* ---- back to the caller's variables -------------------------------------------------------------------- */
 static void map_back(const sm_ipm_work* w, const double* A, const double* lo, double* x) {
     const int n = w->n, m = w->m;
@@ -550,8 +558,10 @@ int sm_ipm_solve(sm_ipm_work* w, const sm_ipm_settings* settings, int n, int m, 
                 return info->status;
             }
         }
-        /* a certificate is looked for only when the equalities stop improving (halving per iteration) */
-        if (primal > 0.5 * primal_before && (certifies_infeasible(w, w->y) || certifies_infeasible(w, w->dy))) {
+        /* a certificate is looked for only when the equalities stop improving (halving per iteration) and
+         * only while one could exist (see could_certify) */
+        if (primal > 0.5 * primal_before && could_certify(w) &&
+            (certifies_infeasible(w, w->y) || certifies_infeasible(w, w->dy))) {
             fail(info, SM_IPM_INFEASIBLE, "infeasible: no x within the bounds satisfies A x = b (Farkas certificate at iteration %d)", it);
             break;
         }
