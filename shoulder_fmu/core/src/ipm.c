@@ -20,6 +20,7 @@
 #define MU0_WARM 0.3
 #define MARGIN_WARM_DUALS 0.003 /* ... and its bound multipliers */
 #define MU0_WARM_DUALS 0.1
+#define WARM_RESIDUAL 0.3 /* a guess violating the reduced equalities by more (relative to |b|) is not used */
 #define MU_COUPLING 0.3     /* centring target >= this x mu_start x (primal residual / its start value) */
 #define STEP_FRACTION 0.99    /* fraction of the step to the boundary */
 #define MIN_STEP 1e-10        /* a shorter step means the Newton directions are no longer useful */
@@ -328,6 +329,19 @@ static void start(sm_ipm_work* w, double margin, double mu0_fraction, int reuse_
     }
 }
 
+/* A guess is worth starting from only when it nearly satisfies the reduced equalities: the previous frame of a
+ * motion does (its residual is the change of the problem, a few %), an unrelated one (random postures) does not
+ * and starting from it takes more iterations than a cold start (docs/solver.md). Leaves the guess in x. */
+static int close_guess(sm_ipm_work* w, const double* x) {
+    double r2 = 0.0;
+    for (int j = 0; j < w->nb; j++) w->x[j] = x[w->bounded[j]] / w->tau;
+    for (int i = 0; i < w->r; i++) {
+        const double ri = dot(w->Abar[i], w->x, w->nb) - w->bbar[i];
+        r2 += ri * ri;
+    }
+    return sqrt(r2) <= WARM_RESIDUAL * sqrt(dot(w->bbar, w->bbar, w->r));
+}
+
 /* ---- iterations ------------------------------------------------------------------------------------------ */
 typedef struct { double objective, complementarity, dual_scale; } measures;
 
@@ -524,8 +538,7 @@ int sm_ipm_solve(sm_ipm_work* w, const sm_ipm_settings* settings, int n, int m, 
     scale(w, cost, lo, hi);
     const int multipliers = settings->warm_start == 2 && w->has_duals == 1 && w->prev_n == n;
     w->has_duals = 0; /* until this solve converges */
-    if (settings->warm_start) {
-        for (int j = 0; j < w->nb; j++) w->x[j] = x[w->bounded[j]] / w->tau;
+    if (settings->warm_start && close_guess(w, x)) {
         if (multipliers) start(w, MARGIN_WARM_DUALS, MU0_WARM_DUALS, 1);
         else start(w, MARGIN_WARM, MU0_WARM, 0);
     } else {
