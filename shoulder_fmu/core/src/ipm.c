@@ -125,21 +125,50 @@ static int check_input(const sm_ipm_settings* set, int n, int m, const double* A
 }
 
 /* ---- reduction ------------------------------------------------------------------------------------------
- * Rows are equilibrated (unit norm). Gram-Schmidt with column pivoting on the free columns gives Q (kf
- * orthonormal columns) and R; projecting the bounded columns and the right-hand side onto the complement of
- * range(Q) leaves the equalities on the bounded variables, which row-pivoted Gram-Schmidt makes orthonormal.
- * Both use a second orthogonalisation pass ("twice is enough"). */
-static int orthonormalise_free_columns(sm_ipm_work* w) {
+ * Rows are equilibrated (unit norm). Householder reflections with column pivoting (the rank) and row pivoting
+ * (the largest entry of the column as pivot) triangularise the free columns: Q^T A_F = [R; 0]. Applied to the
+ * bounded columns and the right-hand side, the rows below R are the equalities on the bounded variables alone,
+ * which row-pivoted Gram-Schmidt (two passes, "twice is enough") makes orthonormal. The row pivoting keeps the
+ * reflectors as sparse as the columns: a free column with one nonzero (an SC force component, in its own force
+ * row) needs no reflection, and a reflector only touches the rows where it is nonzero. */
+static void swap_rows(sm_ipm_work* w, int a, int b) {
+    double t[SM_IPM_N];
+    memcpy(t, w->Abar[a], sizeof t); memcpy(w->Abar[a], w->Abar[b], sizeof t); memcpy(w->Abar[b], t, sizeof t);
+    const double s = w->bbar[a]; w->bbar[a] = w->bbar[b]; w->bbar[b] = s;
+}
+
+/* Step k: H = I - beta v v^T with v = Qf[k][k..m) (zero where the column is), applied to rows k..m-1. */
+static void reflect_rows(sm_ipm_work* w, int k) {
+    const int m = w->m, nb = w->nb;
+    const double* v = w->Qf[k];
+    const double beta = w->free_beta[k];
+    int rows[SM_IPM_M], n = 0;
+    for (int i = k; i < m; i++) if (v[i] != 0.0) rows[n++] = i;
+    double t[SM_IPM_N], tb = 0.0;
+    memset(t, 0, (size_t)nb * sizeof *t);
+    for (int q = 0; q < n; q++) {
+        axpy(t, v[rows[q]], w->Abar[rows[q]], nb);
+        tb += v[rows[q]] * w->bbar[rows[q]];
+    }
+    for (int q = 0; q < n; q++) {
+        axpy(w->Abar[rows[q]], -beta * v[rows[q]], t, nb);
+        w->bbar[rows[q]] -= beta * v[rows[q]] * tb;
+    }
+}
+
+/* Householder QR of the free columns (Qf[c], length m) with column and row pivoting; returns their rank kf.
+ * Leaves R in Rf, the reflectors in Qf[k][k..m) with free_beta[k], the row swapped into place k in free_row[k]. */
+static int eliminate_free_columns(sm_ipm_work* w) {
     const int m = w->m, nf = w->nf;
     double largest = 0.0;
-    for (int j = 0; j < nf; j++) largest = max2(largest, sqrt(dot(w->Qf[j], w->Qf[j], m)));
+    for (int c = 0; c < nf; c++) largest = max2(largest, sqrt(dot(w->Qf[c], w->Qf[c], m)));
     int k = 0;
     for (; k < nf && k < m; k++) {
         int p = k;
         double best = -1.0;
-        for (int j = k; j < nf; j++) {
-            const double nrm = dot(w->Qf[j], w->Qf[j], m);
-            if (nrm > best) { best = nrm; p = j; }
+        for (int c = k; c < nf; c++) {
+            const double nrm = dot(w->Qf[c] + k, w->Qf[c] + k, m - k);
+            if (nrm > best) { best = nrm; p = c; }
         }
         if (sqrt(best) <= RANK_TOL * largest) break;
         if (p != k) {
@@ -148,52 +177,42 @@ static int orthonormalise_free_columns(sm_ipm_work* w) {
             const int v = w->free_var[k]; w->free_var[k] = w->free_var[p]; w->free_var[p] = v;
             for (int c = 0; c < k; c++) { const double r = w->Rf[c][k]; w->Rf[c][k] = w->Rf[c][p]; w->Rf[c][p] = r; }
         }
-        for (int c = 0; c < k; c++) { /* second pass */
-            const double d = dot(w->Qf[c], w->Qf[k], m);
-            axpy(w->Qf[k], -d, w->Qf[c], m);
-            w->Rf[c][k] += d;
+        int q = k;
+        for (int i = k + 1; i < m; i++) if (fabs(w->Qf[k][i]) > fabs(w->Qf[k][q])) q = i;
+        w->free_row[k] = q;
+        if (q != k) {
+            swap_rows(w, k, q);
+            for (int c = k; c < nf; c++) { const double t = w->Qf[c][k]; w->Qf[c][k] = w->Qf[c][q]; w->Qf[c][q] = t; }
         }
-        const double nrm = sqrt(dot(w->Qf[k], w->Qf[k], m));
-        if (nrm <= RANK_TOL * largest) break;
-        w->Rf[k][k] = nrm;
-        for (int i = 0; i < m; i++) w->Qf[k][i] /= nrm;
-        for (int j = k + 1; j < nf; j++) {
-            const double d = dot(w->Qf[k], w->Qf[j], m);
-            axpy(w->Qf[j], -d, w->Qf[k], m);
-            w->Rf[k][j] = d;
-        }
-    }
-    return k;
-}
-
-/* Removes the components along range(Q) from the columns of Abar and from bbar: Abar -= Q (Q^T Abar),
- * twice (classical Gram-Schmidt is accurate with a second pass); C = Q^T Abar goes through `scaled`. */
-static void project_out_free(sm_ipm_work* w) {
-    const int m = w->m, nb = w->nb, kf = w->kf;
-    for (int pass = 0; pass < 2; pass++) {
-        for (int c = 0; c < kf; c++) {
-            memset(w->scaled[c], 0, (size_t)nb * sizeof(double));
-            for (int i = 0; i < m; i++) axpy(w->scaled[c], w->Qf[c][i], w->Abar[i], nb);
-            w->tmp_m[c] = dot(w->Qf[c], w->bbar, m);
-        }
-        for (int i = 0; i < m; i++)
-            for (int c = 0; c < kf; c++) {
-                axpy(w->Abar[i], -w->Qf[c][i], w->scaled[c], nb);
-                w->bbar[i] -= w->Qf[c][i] * w->tmp_m[c];
+        double* v = w->Qf[k];
+        const double head = v[k], norm = sqrt(best);
+        if (best == head * head) { /* nothing below the pivot: no reflection */
+            w->free_beta[k] = 0.0;
+            w->Rf[k][k] = head;
+            v[k] = 0.0;
+        } else {
+            const double alpha = head > 0 ? -norm : norm;
+            v[k] = head - alpha;
+            w->free_beta[k] = 1.0 / (norm * (norm + fabs(head)));
+            w->Rf[k][k] = alpha;
+            for (int c = k + 1; c < nf; c++) {
+                const double d = w->free_beta[k] * dot(v + k, w->Qf[c] + k, m - k);
+                axpy(w->Qf[c] + k, -d, v + k, m - k);
             }
+            reflect_rows(w, k);
+        }
+        for (int c = k + 1; c < nf; c++) w->Rf[k][c] = w->Qf[c][k];
     }
-}
-
-static void swap_rows(sm_ipm_work* w, int a, int b) {
-    double t[SM_IPM_N];
-    memcpy(t, w->Abar[a], sizeof t); memcpy(w->Abar[a], w->Abar[b], sizeof t); memcpy(w->Abar[b], t, sizeof t);
-    const double s = w->bbar[a]; w->bbar[a] = w->bbar[b]; w->bbar[b] = s;
+    /* the rows below R are the equalities on the bounded variables: moved to the top */
+    memmove(w->Abar[0], w->Abar[k], (size_t)(m - k) * sizeof w->Abar[0]);
+    memmove(w->bbar, w->bbar + k, (size_t)(m - k) * sizeof w->bbar[0]);
+    return k;
 }
 
 /* Orthonormalises the rows of Abar (row operations, applied to bbar as well); returns their rank. The
  * dependent rows are left below it with their right-hand-side residuals. */
-static int orthonormalise_rows(sm_ipm_work* w) {
-    const int m = w->m, nb = w->nb;
+static int orthonormalise_rows(sm_ipm_work* w, int m) {
+    const int nb = w->nb;
     int k = 0;
     for (; k < m; k++) {
         int p = k;
@@ -240,11 +259,10 @@ static int reduce(sm_ipm_work* w, int n, int m, const double* A, const double* b
         for (int c = 0; c < w->nf; c++) w->Qf[c][i] = a[w->free_var[c]] * w->row_scale[i];
         for (int c = 0; c < w->nb; c++) w->Abar[i][c] = a[w->bounded[c]] * w->row_scale[i];
     }
-    w->kf = orthonormalise_free_columns(w);
-    project_out_free(w);
-    w->r = orthonormalise_rows(w);
+    w->kf = eliminate_free_columns(w);
+    w->r = orthonormalise_rows(w, m - w->kf);
     const double scale = norm_inf(w->rhs, m);
-    for (int i = w->r; i < m; i++)
+    for (int i = w->r; i < m - w->kf; i++)
         if (fabs(w->bbar[i]) > CONSISTENCY_TOL * scale)
             return fail(info, SM_IPM_INFEASIBLE,
                         "the equalities are inconsistent: a combination of rows of A is zero but the same "
@@ -477,15 +495,20 @@ static void map_back(const sm_ipm_work* w, const double* A, const double* lo, do
         x[w->bounded[j]] = w->tau * v;
     }
     if (w->kf == 0) return;
-    /* free variables: R x_free = Q^T (rhs - A_bounded x_bounded), row-equilibrated */
+    /* free variables: R x_free = (Q^T (rhs - A_bounded x_bounded))[0..kf), row-equilibrated */
     for (int i = 0; i < m; i++) {
         const double* a = A + (size_t)i * n;
         double s = 0.0;
         for (int j = 0; j < w->nb; j++) s += a[w->bounded[j]] * x[w->bounded[j]];
         t[i] = w->rhs[i] - s * w->row_scale[i];
     }
+    for (int k = 0; k < w->kf; k++) { /* the reduction's row swaps and reflections, in order */
+        const int q = w->free_row[k];
+        const double s = t[k]; t[k] = t[q]; t[q] = s;
+        axpy(t + k, -w->free_beta[k] * dot(w->Qf[k] + k, t + k, m - k), w->Qf[k] + k, m - k);
+    }
     for (int k = w->kf - 1; k >= 0; k--) {
-        c[k] = dot(w->Qf[k], t, m);
+        c[k] = t[k];
         for (int p = k + 1; p < w->kf; p++) c[k] -= w->Rf[k][p] * c[p];
         c[k] /= w->Rf[k][k];
     }

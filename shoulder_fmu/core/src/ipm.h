@@ -24,8 +24,10 @@ struct sm_ipm_work {
     int free_var[SM_IPM_N];  /* free variables in pivot order -> caller index */
     double row_scale[SM_IPM_M]; /* 1 / |row i of A| */
     double rhs[SM_IPM_M];       /* (b - A_fixed x_fixed) * row_scale */
-    double Qf[SM_IPM_N][SM_IPM_M]; /* free columns, then the orthonormal basis of their range (first kf) */
+    double Qf[SM_IPM_N][SM_IPM_M]; /* free columns, then reflector k in Qf[k][k..m) (first kf) */
     double Rf[SM_IPM_M][SM_IPM_M]; /* the triangular factor of the free columns, kf x kf */
+    double free_beta[SM_IPM_M];    /* reflector k is I - free_beta[k] v v^T (0: none) ... */
+    int free_row[SM_IPM_M];        /* ... applied after swapping rows k and free_row[k] */
     double Abar[SM_IPM_M][SM_IPM_N]; /* r x nb equalities on the bounded variables, orthonormal rows */
     double bbar[SM_IPM_M];
     /* the reduced problem in scaled units: x = x_caller / tau, objective = kappa * caller objective */
