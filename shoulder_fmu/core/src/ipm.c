@@ -80,10 +80,17 @@ static void axpy(double* restrict y, double a, const double* restrict x, int n) 
     }
     for (; i < n; i++) y[i] += a * x[i];
 }
-/* out = Abar^T y (nb), accumulated row by row (contiguous). */
-static void mul_transpose(const sm_ipm_work* w, const double* y, double* out) {
-    memset(out, 0, (size_t)w->nb * sizeof *out);
-    for (int i = 0; i < w->r; i++) axpy(out, y[i], w->Abar[i], w->nb);
+/* out = Abar^T y (nb), four rows at a time: one pass over out per four rows (the loop vectorises). */
+static void mul_transpose(const sm_ipm_work* w, const double* y, double* restrict out) {
+    const int nb = w->nb;
+    int i = 0;
+    memset(out, 0, (size_t)nb * sizeof *out);
+    for (; i + 4 <= w->r; i += 4) {
+        const double *a0 = w->Abar[i], *a1 = w->Abar[i + 1], *a2 = w->Abar[i + 2], *a3 = w->Abar[i + 3];
+        const double y0 = y[i], y1 = y[i + 1], y2 = y[i + 2], y3 = y[i + 3];
+        for (int j = 0; j < nb; j++) out[j] += (y0 * a0[j] + y1 * a1[j]) + (y2 * a2[j] + y3 * a3[j]);
+    }
+    for (; i < w->r; i++) axpy(out, y[i], w->Abar[i], nb);
 }
 static double norm_inf(const double* a, int n) {
     double s = 0.0;
@@ -327,11 +334,11 @@ static void start(sm_ipm_work* w, double margin, double mu0_fraction, int reuse_
     }
     eval_gradient(w);
     for (int i = 0; i < r; i++) w->y[i] = dot(w->Abar[i], w->grad, nb);
+    mul_transpose(w, w->y, w->aty);
     memset(w->dy, 0, sizeof w->dy);
     const double mu0 = mu0_fraction * margin * max2(norm_inf(w->grad, nb), OBJECTIVE_FLOOR);
     for (int j = 0; j < nb; j++) {
-        double t = w->grad[j];
-        for (int i = 0; i < r; i++) t -= w->Abar[i][j] * w->y[i];
+        const double t = w->grad[j] - w->aty[j];
         w->zl[j] = w->has_lo[j] ? max2(t, 0.0) + mu0 / w->sl[j] : 0.0;
         w->zu[j] = w->has_hi[j] ? max2(-t, 0.0) + mu0 / w->su[j] : 0.0;
     }
@@ -344,6 +351,7 @@ static void start(sm_ipm_work* w, double margin, double mu0_fraction, int reuse_
         }
         for (int j = 0; j < nb; j++) w->tmp_n[j] = w->grad[j] - w->zl[j] + w->zu[j];
         for (int i = 0; i < r; i++) w->y[i] = dot(w->Abar[i], w->tmp_n, nb);
+        mul_transpose(w, w->y, w->aty);
     }
 }
 
@@ -367,13 +375,11 @@ static measures residuals(sm_ipm_work* w) {
     const int nb = w->nb, r = w->r;
     measures q = {0.0, 0.0, OBJECTIVE_FLOOR};
     eval_gradient(w);
-    mul_transpose(w, w->y, w->tmp_n);
     for (int j = 0; j < nb; j++) {
-        const double aty = w->tmp_n[j];
+        const double aty = w->aty[j];
         w->res_dual[j] = w->grad[j] - aty - w->zl[j] + w->zu[j];
         q.objective += w->cost[j] * w->x[j] * w->x[j] * w->x[j];
-        if (w->has_lo[j]) q.complementarity += w->sl[j] * w->zl[j];
-        if (w->has_hi[j]) q.complementarity += w->su[j] * w->zu[j];
+        q.complementarity += w->sl[j] * w->zl[j] + w->su[j] * w->zu[j]; /* (z = 0 without its bound) */
         q.dual_scale = max2(q.dual_scale, max2(max2(fabs(w->grad[j]), fabs(aty)), max2(w->zl[j], w->zu[j])));
     }
     for (int i = 0; i < r; i++) w->res_primal[i] = dot(w->Abar[i], w->x, nb) - w->bbar[i];
@@ -385,10 +391,11 @@ static measures residuals(sm_ipm_work* w) {
  * grows along the Farkas direction instead of being cut off. Returns 0 when the matrix is not finite. */
 static int factor_normal(sm_ipm_work* w) {
     const int r = w->r, nb = w->nb;
-    double largest = 0.0, inverse[SM_IPM_N];
-    for (int j = 0; j < nb; j++) inverse[j] = 1.0 / w->diag[j];
-    for (int i = 0; i < r; i++)
-        for (int j = 0; j < nb; j++) w->scaled[i][j] = w->Abar[i][j] * inverse[j];
+    double largest = 0.0;
+    for (int i = 0; i < r; i++) {
+        double* restrict row = w->scaled[i]; /* (restrict: the loop vectorises) */
+        for (int j = 0; j < nb; j++) row[j] = w->Abar[i][j] * w->inv_diag[j];
+    }
     for (int i = 0; i < r; i++)
         for (int k = 0; k <= i; k++) w->normal[i][k] = dot(w->scaled[i], w->Abar[k], nb);
     for (int i = 0; i < r; i++) largest = max2(largest, w->normal[i][i]);
@@ -418,39 +425,34 @@ static void solve_normal(const sm_ipm_work* w, double* v) {
     }
 }
 
-/* Newton direction for the complementarity right-hand sides comp_l, comp_u (see docs/solver.md). */
-static void direction(sm_ipm_work* w, double* dx, double* dy, double* dzl, double* dzu) {
+/* Newton direction for the complementarity right-hand sides comp_l, comp_u (see docs/solver.md). The
+ * reciprocals of the slacks are 0 for absent bounds, so those pairs drop out without a branch. */
+static void direction(sm_ipm_work* w, double* dx, double* dy, double* dzl, double* dzu, double* atdy) {
     const int nb = w->nb, r = w->r;
-    double* rhat = w->tmp_n;
+    double *rhat = w->tmp_n, scaled_rhat[SM_IPM_N];
     for (int j = 0; j < nb; j++) {
-        rhat[j] = -w->res_dual[j];
-        if (w->has_lo[j]) rhat[j] += w->comp_l[j] / w->sl[j];
-        if (w->has_hi[j]) rhat[j] -= w->comp_u[j] / w->su[j];
+        rhat[j] = w->comp_l[j] * w->inv_sl[j] - w->comp_u[j] * w->inv_su[j] - w->res_dual[j];
+        scaled_rhat[j] = rhat[j] * w->inv_diag[j];
     }
-    for (int i = 0; i < r; i++) dy[i] = -w->res_primal[i] - dot(w->scaled[i], rhat, nb); /* scaled = Abar diag^-1 */
+    for (int i = 0; i < r; i++) dy[i] = -w->res_primal[i] - dot(w->Abar[i], scaled_rhat, nb);
     solve_normal(w, dy);
-    mul_transpose(w, dy, dx);
+    mul_transpose(w, dy, atdy);
     for (int j = 0; j < nb; j++) {
-        dx[j] = (rhat[j] + dx[j]) / w->diag[j];
-        dzl[j] = w->has_lo[j] ? (w->comp_l[j] - w->zl[j] * dx[j]) / w->sl[j] : 0.0;
-        dzu[j] = w->has_hi[j] ? (w->comp_u[j] + w->zu[j] * dx[j]) / w->su[j] : 0.0;
+        dx[j] = (rhat[j] + atdy[j]) * w->inv_diag[j];
+        dzl[j] = (w->comp_l[j] - w->zl[j] * dx[j]) * w->inv_sl[j];
+        dzu[j] = (w->comp_u[j] + w->zu[j] * dx[j]) * w->inv_su[j];
     }
 }
 
-/* Largest step in (0, inf) that keeps every slack and bound multiplier nonnegative. */
+/* Largest step in (0, inf) that keeps every slack and bound multiplier nonnegative: 1 / the fastest relative
+ * decrease (the reciprocals are 0 for absent bounds, and then so are the multipliers and their steps). */
 static double step_to_boundary(const sm_ipm_work* w, const double* dx, const double* dzl, const double* dzu) {
-    double a = DBL_MAX;
+    double rate = 0.0;
     for (int j = 0; j < w->nb; j++) {
-        if (w->has_lo[j]) {
-            if (dx[j] < 0) a = min2(a, w->sl[j] / -dx[j]);
-            if (dzl[j] < 0) a = min2(a, w->zl[j] / -dzl[j]);
-        }
-        if (w->has_hi[j]) {
-            if (dx[j] > 0) a = min2(a, w->su[j] / dx[j]);
-            if (dzu[j] < 0) a = min2(a, w->zu[j] / -dzu[j]);
-        }
+        rate = max2(rate, max2(-dx[j] * w->inv_sl[j], dx[j] * w->inv_su[j]));
+        rate = max2(rate, max2(-dzl[j] * w->inv_zl[j], -dzu[j] * w->inv_zu[j]));
     }
-    return a;
+    return rate > 0 ? 1.0 / rate : DBL_MAX;
 }
 
 /* Farkas certificate from the direction of y (the multipliers, or their last step, which grows along the
@@ -610,24 +612,25 @@ int sm_ipm_solve(sm_ipm_work* w, const sm_ipm_settings* settings, int n, int m, 
             break;
         }
         const double mu = w->nbounds ? q.complementarity / w->nbounds : 0.0;
-        for (int j = 0; j < nb; j++) {
-            w->diag[j] = w->hess[j] + REGULARIZATION;
-            if (w->has_lo[j]) w->diag[j] += w->zl[j] / w->sl[j];
-            if (w->has_hi[j]) w->diag[j] += w->zu[j] / w->su[j];
+        for (int j = 0; j < nb; j++) { /* the divisions of the iteration, once */
+            w->inv_sl[j] = w->has_lo[j] ? 1.0 / w->sl[j] : 0.0;
+            w->inv_su[j] = w->has_hi[j] ? 1.0 / w->su[j] : 0.0;
+            w->inv_zl[j] = w->has_lo[j] ? 1.0 / w->zl[j] : 0.0;
+            w->inv_zu[j] = w->has_hi[j] ? 1.0 / w->zu[j] : 0.0;
+            w->inv_diag[j] = 1.0 / (w->hess[j] + REGULARIZATION + w->zl[j] * w->inv_sl[j] + w->zu[j] * w->inv_su[j]);
         }
         if (!factor_normal(w)) { fail(info, SM_IPM_NUMERICAL, "the normal equations broke down at iteration %d", it); break; }
         /* predictor: the affine-scaling direction */
         for (int j = 0; j < nb; j++) {
-            w->comp_l[j] = w->has_lo[j] ? -w->sl[j] * w->zl[j] : 0.0;
-            w->comp_u[j] = w->has_hi[j] ? -w->su[j] * w->zu[j] : 0.0;
+            w->comp_l[j] = -w->sl[j] * w->zl[j];
+            w->comp_u[j] = -w->su[j] * w->zu[j];
         }
-        direction(w, w->ax, w->ay, w->azl, w->azu);
+        direction(w, w->ax, w->ay, w->azl, w->azu, w->tmp_n2);
         const double a_aff = min2(1.0, step_to_boundary(w, w->ax, w->azl, w->azu));
         double mu_aff = 0.0;
-        for (int j = 0; j < nb; j++) {
-            if (w->has_lo[j]) mu_aff += (w->sl[j] + a_aff * w->ax[j]) * (w->zl[j] + a_aff * w->azl[j]);
-            if (w->has_hi[j]) mu_aff += (w->su[j] - a_aff * w->ax[j]) * (w->zu[j] + a_aff * w->azu[j]);
-        }
+        for (int j = 0; j < nb; j++) /* (z and dz are 0 without the bound) */
+            mu_aff += (w->sl[j] + a_aff * w->ax[j]) * (w->zl[j] + a_aff * w->azl[j]) +
+                      (w->su[j] - a_aff * w->ax[j]) * (w->zu[j] + a_aff * w->azu[j]);
         mu_aff = w->nbounds ? mu_aff / w->nbounds : 0.0;
         const double ratio = mu > 0 ? min2(1.0, mu_aff / mu) : 0.0;
         /* ... but never below a share of the primal infeasibility that is left: an infeasible problem then
@@ -636,11 +639,11 @@ int sm_ipm_solve(sm_ipm_work* w, const sm_ipm_settings* settings, int n, int m, 
         const double floor_mu = primal_start > 0 ? MU_COUPLING * mu_start * primal / primal_start : 0.0;
         const double target = max2(ratio * ratio * ratio * mu, floor_mu);
         /* corrector: centring towards sigma mu plus Mehrotra's second-order term */
-        for (int j = 0; j < nb; j++) {
-            if (w->has_lo[j]) w->comp_l[j] = target - w->sl[j] * w->zl[j] - w->ax[j] * w->azl[j];
-            if (w->has_hi[j]) w->comp_u[j] = target - w->su[j] * w->zu[j] + w->ax[j] * w->azu[j];
+        for (int j = 0; j < nb; j++) { /* (used only times 1/s, which is 0 without the bound) */
+            w->comp_l[j] = target - w->sl[j] * w->zl[j] - w->ax[j] * w->azl[j];
+            w->comp_u[j] = target - w->su[j] * w->zu[j] + w->ax[j] * w->azu[j];
         }
-        direction(w, w->dx, w->dy, w->dzl, w->dzu);
+        direction(w, w->dx, w->dy, w->dzl, w->dzu, w->atdy);
         const double a = min2(1.0, STEP_FRACTION * step_to_boundary(w, w->dx, w->dzl, w->dzu));
         if (!finite_direction(w)) { fail(info, SM_IPM_NUMERICAL, "the Newton direction is not finite at iteration %d", it); break; }
         if (!(a >= MIN_STEP)) { fail(info, SM_IPM_NUMERICAL, "step length %.3g at iteration %d: no progress", a, it); break; }
@@ -650,6 +653,7 @@ int sm_ipm_solve(sm_ipm_work* w, const sm_ipm_settings* settings, int n, int m, 
             w->su[j] -= a * w->dx[j];
             w->zl[j] += a * w->dzl[j];
             w->zu[j] += a * w->dzu[j];
+            w->aty[j] += a * w->atdy[j]; /* A^T y follows y without another product */
         }
         for (int i = 0; i < w->r; i++) w->y[i] += a * w->dy[i];
     }

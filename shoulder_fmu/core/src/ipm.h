@@ -39,13 +39,15 @@ struct sm_ipm_work {
     double sl[SM_IPM_N], su[SM_IPM_N]; /* slacks x - lo, hi - x, kept apart so that they stay exact near a bound */
     double grad[SM_IPM_N], hess[SM_IPM_N]; /* of the objective at x (the Hessian is diagonal) */
     double res_dual[SM_IPM_N], res_primal[SM_IPM_M];
-    double diag[SM_IPM_N];                 /* Hessian + zl/sl + zu/su */
+    double inv_diag[SM_IPM_N];             /* 1 / (Hessian + zl/sl + zu/su + regularisation) */
+    double inv_sl[SM_IPM_N], inv_su[SM_IPM_N], inv_zl[SM_IPM_N], inv_zu[SM_IPM_N]; /* 1/s, 1/z; 0 without the bound */
     double normal[SM_IPM_M][SM_IPM_M];     /* Abar diag^-1 Abar^T and then its Cholesky factor */
-    double scaled[SM_IPM_M][SM_IPM_N];     /* Abar diag^-1 (rows); scratch of the reduction before */
+    double scaled[SM_IPM_M][SM_IPM_N];     /* Abar diag^-1 (rows) */
     double dx[SM_IPM_N], dy[SM_IPM_M], dzl[SM_IPM_N], dzu[SM_IPM_N];     /* combined direction */
     double ax[SM_IPM_N], ay[SM_IPM_M], azl[SM_IPM_N], azu[SM_IPM_N];     /* affine (predictor) direction */
     double comp_l[SM_IPM_N], comp_u[SM_IPM_N]; /* right-hand sides of the complementarity rows */
-    double tmp_n[SM_IPM_N], tmp_m[SM_IPM_M];
+    double aty[SM_IPM_N], atdy[SM_IPM_N];  /* Abar^T y, updated with the steps; Abar^T dy of the last step */
+    double tmp_n[SM_IPM_N], tmp_n2[SM_IPM_N], tmp_m[SM_IPM_M];
     /* after a converged solve: its bound multipliers in caller units, per caller variable (warm_start 2) */
     int has_duals, prev_n;
     double prev_zl[SM_IPM_N], prev_zu[SM_IPM_N];
