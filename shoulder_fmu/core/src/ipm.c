@@ -108,11 +108,12 @@ static int check_input(const sm_ipm_settings* set, int n, int m, const double* A
         return fail(info, SM_IPM_BAD_INPUT, "settings: max_iter must be >= 0 and the tolerances > 0");
     for (int i = 0; i < m; i++) {
         double row = 0.0;
-        for (int j = 0; j < n; j++) {
-            const double a = A[(size_t)i * n + j];
-            if (!isfinite(a)) return fail(info, SM_IPM_BAD_INPUT, "A[%d][%d] = %g: expected a finite number", i, j, a);
-            row += fabs(a);
-        }
+        for (int j = 0; j < n; j++) row += fabs(A[(size_t)i * n + j]);
+        if (!isfinite(row)) /* (NaN and inf reach the sum: the entries are searched only then) */
+            for (int j = 0; j < n; j++) {
+                const double a = A[(size_t)i * n + j];
+                if (!isfinite(a)) return fail(info, SM_IPM_BAD_INPUT, "A[%d][%d] = %g: expected a finite number", i, j, a);
+            }
         if (row == 0.0) return fail(info, SM_IPM_BAD_INPUT, "row %d of A is zero: the equality constrains nothing", i);
         if (!isfinite(b[i])) return fail(info, SM_IPM_BAD_INPUT, "b[%d] = %g: expected a finite number", i, b[i]);
     }
@@ -217,25 +218,33 @@ static int eliminate_free_columns(sm_ipm_work* w) {
 }
 
 /* Orthonormalises the rows of Abar (row operations, applied to bbar as well); returns their rank. The
- * dependent rows are left below it with their right-hand-side residuals. */
+ * dependent rows are left below it with their right-hand-side residuals. Modified Gram-Schmidt with row
+ * pivoting on norms downdated after each projection (recomputed once they lost 4 digits to cancellation); a
+ * row gets the second pass only where its own norm fell below 1/sqrt(2) of where it started (Kahan's "twice
+ * is enough": without such cancellation one pass leaves it orthogonal to working precision). */
 static int orthonormalise_rows(sm_ipm_work* w, int m) {
     const int nb = w->nb;
+    double start2[SM_IPM_M], norm2[SM_IPM_M]; /* squared row norms: before the projections, and now */
+    for (int i = 0; i < m; i++) start2[i] = norm2[i] = dot(w->Abar[i], w->Abar[i], nb);
     int k = 0;
     for (; k < m; k++) {
         int p = k;
-        double best = -1.0;
-        for (int i = k; i < m; i++) {
-            const double nrm = dot(w->Abar[i], w->Abar[i], nb);
-            if (nrm > best) { best = nrm; p = i; }
+        for (int i = k + 1; i < m; i++) if (norm2[i] > norm2[p]) p = i;
+        if (p != k) {
+            swap_rows(w, k, p);
+            double t = start2[k]; start2[k] = start2[p]; start2[p] = t;
+            t = norm2[k]; norm2[k] = norm2[p]; norm2[p] = t;
         }
-        if (sqrt(best) <= RANK_TOL) break;
-        if (p != k) swap_rows(w, k, p);
-        for (int c = 0; c < k; c++) { /* second pass */
-            const double d = dot(w->Abar[c], w->Abar[k], nb);
-            axpy(w->Abar[k], -d, w->Abar[c], nb);
-            w->bbar[k] -= d * w->bbar[c];
+        double nrm2 = dot(w->Abar[k], w->Abar[k], nb);
+        if (nrm2 < 0.5 * start2[k]) {
+            for (int c = 0; c < k; c++) { /* second pass */
+                const double d = dot(w->Abar[c], w->Abar[k], nb);
+                axpy(w->Abar[k], -d, w->Abar[c], nb);
+                w->bbar[k] -= d * w->bbar[c];
+            }
+            nrm2 = dot(w->Abar[k], w->Abar[k], nb);
         }
-        const double nrm = sqrt(dot(w->Abar[k], w->Abar[k], nb));
+        const double nrm = sqrt(nrm2);
         if (nrm <= RANK_TOL) break;
         for (int j = 0; j < nb; j++) w->Abar[k][j] /= nrm;
         w->bbar[k] /= nrm;
@@ -243,6 +252,8 @@ static int orthonormalise_rows(sm_ipm_work* w, int m) {
             const double d = dot(w->Abar[k], w->Abar[i], nb);
             axpy(w->Abar[i], -d, w->Abar[k], nb);
             w->bbar[i] -= d * w->bbar[k];
+            norm2[i] -= d * d;
+            if (norm2[i] < 1e-4 * start2[i]) norm2[i] = dot(w->Abar[i], w->Abar[i], nb);
         }
     }
     return k;
@@ -250,9 +261,10 @@ static int orthonormalise_rows(sm_ipm_work* w, int m) {
 
 static int reduce(sm_ipm_work* w, int n, int m, const double* A, const double* b, const double* lo, const double* hi,
                   sm_ipm_info* info) {
+    int fixed[SM_IPM_N], nfixed = 0;
     w->n = n; w->m = m; w->nb = w->nf = 0;
     for (int j = 0; j < n; j++) {
-        if (lo[j] == hi[j]) w->kind[j] = SM_IPM_FIXED;
+        if (lo[j] == hi[j]) { w->kind[j] = SM_IPM_FIXED; fixed[nfixed++] = j; }
         else if (absent(lo[j]) && absent(hi[j])) { w->kind[j] = SM_IPM_FREE; w->free_var[w->nf++] = j; }
         else { w->kind[j] = SM_IPM_BOUNDED; w->bounded[w->nb++] = j; }
     }
@@ -260,7 +272,7 @@ static int reduce(sm_ipm_work* w, int n, int m, const double* A, const double* b
         const double* a = A + (size_t)i * n;
         w->row_scale[i] = 1.0 / sqrt(dot(a, a, n));
         double r = b[i];
-        for (int j = 0; j < n; j++) if (w->kind[j] == SM_IPM_FIXED) r -= a[j] * lo[j];
+        for (int q = 0; q < nfixed; q++) r -= a[fixed[q]] * lo[fixed[q]];
         w->rhs[i] = r * w->row_scale[i];
         w->bbar[i] = w->rhs[i];
         for (int c = 0; c < w->nf; c++) w->Qf[c][i] = a[w->free_var[c]] * w->row_scale[i];
@@ -283,10 +295,9 @@ static int reduce(sm_ipm_work* w, int n, int m, const double* A, const double* b
 static void scale(sm_ipm_work* w, const double* cost, const double* lo, const double* hi) {
     const int nb = w->nb;
     double bound_scale = 0.0, largest_cost = 0.0;
+    mul_transpose(w, w->bbar, w->tmp_n); /* the least-norm solution */
     for (int j = 0; j < nb; j++) {
         const int v = w->bounded[j];
-        w->tmp_n[j] = 0.0;
-        for (int i = 0; i < w->r; i++) w->tmp_n[j] += w->Abar[i][j] * w->bbar[i];
         if (!absent(lo[v])) bound_scale = max2(bound_scale, fabs(lo[v]));
         if (!absent(hi[v])) bound_scale = max2(bound_scale, fabs(hi[v]));
     }
@@ -486,7 +497,7 @@ static int could_certify(const sm_ipm_work* w) {
 }
 
 /* ---- back to the caller's variables -------------------------------------------------------------------- */
-static void map_back(const sm_ipm_work* w, const double* A, const double* lo, double* x) {
+static void map_back(const sm_ipm_work* w, const double* A, const double* b, const double* lo, double* x) {
     const int n = w->n, m = w->m;
     double t[SM_IPM_M], c[SM_IPM_M];
     for (int j = 0; j < n; j++) x[j] = w->kind[j] == SM_IPM_FIXED ? lo[j] : 0.0;
@@ -498,12 +509,7 @@ static void map_back(const sm_ipm_work* w, const double* A, const double* lo, do
     }
     if (w->kf == 0) return;
     /* free variables: R x_free = (Q^T (rhs - A_bounded x_bounded))[0..kf), row-equilibrated */
-    for (int i = 0; i < m; i++) {
-        const double* a = A + (size_t)i * n;
-        double s = 0.0;
-        for (int j = 0; j < w->nb; j++) s += a[w->bounded[j]] * x[w->bounded[j]];
-        t[i] = w->rhs[i] - s * w->row_scale[i];
-    }
+    for (int i = 0; i < m; i++) t[i] = (b[i] - dot(A + (size_t)i * n, x, n)) * w->row_scale[i]; /* (x free = 0 here) */
     for (int k = 0; k < w->kf; k++) { /* the reduction's row swaps and reflections, in order */
         const int q = w->free_row[k];
         const double s = t[k]; t[k] = t[q]; t[q] = s;
@@ -581,7 +587,7 @@ int sm_ipm_solve(sm_ipm_work* w, const sm_ipm_settings* settings, int n, int m, 
         info->dual_residual = norm_inf(w->res_dual, nb) / q.dual_scale;
         info->gap = q.complementarity / max2(q.objective, OBJECTIVE_FLOOR);
         if (info->dual_residual <= settings->tol_dual && info->gap <= settings->tol_gap) {
-            map_back(w, A, lo, x); /* the primal test is on the caller's equalities */
+            map_back(w, A, b, lo, x); /* the primal test is on the caller's equalities */
             report(info, n, m, A, b, cost, x);
             if (info->residual <= settings->tol_primal * max2(b_norm, 1.0)) {
                 info->status = SM_IPM_CONVERGED;
@@ -605,7 +611,7 @@ int sm_ipm_solve(sm_ipm_work* w, const sm_ipm_settings* settings, int n, int m, 
         }
         primal_before = primal;
         if (it >= settings->max_iter) {
-            map_back(w, A, lo, x);
+            map_back(w, A, b, lo, x);
             report(info, n, m, A, b, cost, x);
             fail(info, SM_IPM_MAX_ITER, "iteration limit %d reached (residual %.3g, dual %.3g, gap %.3g)", settings->max_iter,
                  info->residual, info->dual_residual, info->gap);
@@ -658,7 +664,7 @@ int sm_ipm_solve(sm_ipm_work* w, const sm_ipm_settings* settings, int n, int m, 
         for (int i = 0; i < w->r; i++) w->y[i] += a * w->dy[i];
     }
     if (info->status != SM_IPM_MAX_ITER) { /* the last iterate, finite: every step taken was */
-        map_back(w, A, lo, x);
+        map_back(w, A, b, lo, x);
         report(info, n, m, A, b, cost, x);
     }
     return info->status;
