@@ -1,11 +1,12 @@
 """Where a frame's time goes: instruction counts of the native pipeline per function, with callgrind (valgrind),
 reproducibly (instructions, not seconds: the machine's load does not change them).
 
-    .venv/bin/python benchmarks/profile_core.py [--frames 400] [--flags "-O3 -fno-semantic-interposition"]
+    .venv/bin/python benchmarks/profile_core.py [--frames 400] [--motion random|reach] [--flags "-O3 ..."]
 
-Compiles the core's sources with benchmarks/profile_frames.c (N random postures through sm_run, static, no
-Python) with the given optimisation flags plus -g, runs it under callgrind collecting inside sm_run only, and
-prints the instructions per frame of each function (inclusive: with what it calls) and their share.
+Compiles the core's sources with benchmarks/profile_frames.c (N frames through sm_run, static, no Python:
+random postures, each far from the last, or a reach, warm-started frame after frame) with the given
+optimisation flags plus -g, runs it under callgrind collecting inside sm_run only, and prints the instructions
+per frame of each function (inclusive: with what it calls) and their share.
 """
 
 from __future__ import annotations
@@ -31,11 +32,11 @@ def build(flags: str, folder: pathlib.Path) -> pathlib.Path:
     return exe
 
 
-def profile(exe: pathlib.Path, frames: int, folder: pathlib.Path) -> tuple[int, list[tuple[int, str]]]:
+def profile(exe: pathlib.Path, frames: int, motion: str, folder: pathlib.Path) -> tuple[int, list[tuple[int, str]]]:
     """(instructions in sm_run, [(inclusive instructions, function)])."""
     out = folder / "callgrind.out"
     subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", "--toggle-collect=sm_run",
-                    str(exe), str(frames)], check=True, capture_output=True)
+                    str(exe), str(frames), motion], check=True, capture_output=True)
     text = subprocess.run(["callgrind_annotate", "--inclusive=yes", "--threshold=100", str(out)], check=True,
                           capture_output=True, text=True).stdout
     total = int(re.search(r"([\d,]+) \(100\.0+%\)\s+PROGRAM TOTALS", text).group(1).replace(",", ""))
@@ -50,6 +51,8 @@ def profile(exe: pathlib.Path, frames: int, folder: pathlib.Path) -> tuple[int, 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--frames", type=int, default=400)
+    parser.add_argument("--motion", choices=("random", "reach"), default="random",
+                        help="random postures, or the reach of fmu_throughput.py (100 frames moving, then held)")
     parser.add_argument("--flags", default="-O3 -fno-semantic-interposition", help="optimisation flags of the build")
     parser.add_argument("--top", type=int, default=16, help="functions to list")
     args = parser.parse_args()
@@ -58,9 +61,10 @@ def main() -> None:
             sys.exit(f"profile_core: {tool} is not installed (Debian: apt-get install valgrind gcc)")
     with tempfile.TemporaryDirectory() as scratch:
         folder = pathlib.Path(scratch)
-        total, rows = profile(build(args.flags, folder), args.frames, folder)
+        total, rows = profile(build(args.flags, folder), args.frames, args.motion, folder)
     per_frame = total / args.frames
-    print(f"{args.frames} random static postures through sm_run, built with {args.flags}: "
+    what = "random static postures" if args.motion == "random" else "frames of a static reach"
+    print(f"{args.frames} {what} through sm_run, built with {args.flags}: "
           f"{per_frame:,.0f} instructions per frame")
     print(f"{'instructions/frame':>18s} {'share':>6s}  function (inclusive)")
     seen = set()

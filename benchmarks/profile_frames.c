@@ -1,11 +1,14 @@
-/* profile_frames.c - the native per-frame pipeline alone, for a profiler (no Python): N random arm postures
- * (the distribution of benchmarks/geometry_stage.py: plane -60..150 deg, elevation 0..160, elbow 0..140, a 20 N
- * hand load) through sm_run for the 50th-percentile male, static. Built and run by benchmarks/profile_core.py.
+/* profile_frames.c - the native per-frame pipeline alone, for a profiler (no Python): N frames through sm_run
+ * for the 50th-percentile male, static, with a 20 N hand load: random arm postures (the distribution of
+ * benchmarks/geometry_stage.py: plane -60..150 deg, elevation 0..160, elbow 0..140; every frame far from the
+ * last), or the reach of benchmarks/fmu_throughput.py (100 Hz: elevation 5 -> 90 deg and elbow 90 -> 10 deg in
+ * plane 90 deg over 1 s, minimum jerk, then held). Built and run by benchmarks/profile_core.py.
  *
- *     profile_frames N */
+ *     profile_frames N [random|reach] */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "shoulder.h"
 
@@ -18,6 +21,7 @@ static double uniform(unsigned long long* s, double lo, double hi) { /* xorshift
 
 int main(int argc, char** argv) {
     const int n = argc > 1 ? atoi(argv[1]) : 1000;
+    const int reach = argc > 2 && strcmp(argv[2], "reach") == 0;
     const double deg = 3.14159265358979323846 / 180.0;
     sm_options opt;
     sm_model* model = NULL;
@@ -37,9 +41,16 @@ int main(int argc, char** argv) {
     int* status = calloc((size_t)n, sizeof *status);
     if (!in || !out || !status) return 2;
     for (int i = 0; i < n; i++) {
-        in[i].q[SM_IN_PLANE_OF_ELEVATION] = uniform(&seed, -60, 150) * deg;
-        in[i].q[SM_IN_ELEVATION] = uniform(&seed, 0, 160) * deg;
-        in[i].q[SM_IN_ELBOW_FLEXION] = uniform(&seed, 0, 140) * deg;
+        if (reach) {
+            const double s = i < 100 ? i / 100.0 : 1.0, blend = s * s * s * (10 - 15 * s + 6 * s * s);
+            in[i].q[SM_IN_PLANE_OF_ELEVATION] = 90.0 * deg;
+            in[i].q[SM_IN_ELEVATION] = (5.0 + 85.0 * blend) * deg;
+            in[i].q[SM_IN_ELBOW_FLEXION] = (90.0 - 80.0 * blend) * deg;
+        } else {
+            in[i].q[SM_IN_PLANE_OF_ELEVATION] = uniform(&seed, -60, 150) * deg;
+            in[i].q[SM_IN_ELEVATION] = uniform(&seed, 0, 160) * deg;
+            in[i].q[SM_IN_ELBOW_FLEXION] = uniform(&seed, 0, 140) * deg;
+        }
         in[i].hand_force[2] = -20.0;
     }
     sm_run(model, data, n, in, out, status);
