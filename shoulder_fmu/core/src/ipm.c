@@ -18,9 +18,9 @@
 #define MU0_COLD 0.01
 #define MARGIN_WARM 0.01 /* from the previous solution: close to it, yet interior */
 #define MU0_WARM 0.3
-#define MARGIN_WARM_DUALS 0.003 /* ... and its bound multipliers */
-#define MU0_WARM_DUALS 0.1
 #define WARM_RESIDUAL 0.3 /* a guess violating the reduced equalities by more (relative to |b|) is not used */
+#define SHIFT_MU0 1.0     /* warm start with multipliers: mu0 = this x change x objective / bounds ... */
+#define SHIFT_FLOOR 1e-12 /* ... the change (relative residuals of the guess) taken as at least this */
 #define MU_COUPLING 0.3     /* centring target >= this x mu_start x (primal residual / its start value) */
 #define STEP_FRACTION 0.99    /* fraction of the step to the boundary */
 #define MIN_STEP 1e-10        /* a shorter step means the Newton directions are no longer useful */
@@ -328,11 +328,18 @@ static void eval_gradient(sm_ipm_work* w) {
     }
 }
 
+/* y: the least-squares multipliers of tmp_n (Abar has orthonormal rows), with Abar^T y. */
+static void fit_multipliers(sm_ipm_work* w) {
+    for (int i = 0; i < w->r; i++) w->y[i] = dot(w->Abar[i], w->tmp_n, w->nb);
+    mul_transpose(w, w->y, w->aty);
+    memset(w->dy, 0, sizeof w->dy);
+}
+
 /* Starting point: x moved at least `margin` inside its bounds (a quarter of the box at most); y the
  * least-squares multipliers of the gradient; each bound multiplier the part of the remaining gradient
  * that pushes against its bound, plus mu0/slack so that every product slack * multiplier starts >= mu0. */
-static void start(sm_ipm_work* w, double margin, double mu0_fraction, int reuse_multipliers) {
-    const int nb = w->nb, r = w->r;
+static void start(sm_ipm_work* w, double margin, double mu0_fraction) {
+    const int nb = w->nb;
     for (int j = 0; j < nb; j++) {
         double mj = margin;
         if (w->has_lo[j] && w->has_hi[j]) mj = min2(mj, 0.25 * (w->hi[j] - w->lo[j]));
@@ -344,39 +351,67 @@ static void start(sm_ipm_work* w, double margin, double mu0_fraction, int reuse_
         w->su[j] = w->has_hi[j] ? w->hi[j] - w->x[j] : 0.0;
     }
     eval_gradient(w);
-    for (int i = 0; i < r; i++) w->y[i] = dot(w->Abar[i], w->grad, nb);
-    mul_transpose(w, w->y, w->aty);
-    memset(w->dy, 0, sizeof w->dy);
+    memcpy(w->tmp_n, w->grad, sizeof w->tmp_n);
+    fit_multipliers(w);
     const double mu0 = mu0_fraction * margin * max2(norm_inf(w->grad, nb), OBJECTIVE_FLOOR);
     for (int j = 0; j < nb; j++) {
         const double t = w->grad[j] - w->aty[j];
         w->zl[j] = w->has_lo[j] ? max2(t, 0.0) + mu0 / w->sl[j] : 0.0;
         w->zu[j] = w->has_hi[j] ? max2(-t, 0.0) + mu0 / w->su[j] : 0.0;
     }
-    if (reuse_multipliers) { /* the previous frame's bound multipliers, rescaled, where not below mu0/s */
-        const double to_scaled = w->kappa * w->tau;
-        for (int j = 0; j < nb; j++) {
-            const int v = w->bounded[j];
-            if (w->has_lo[j]) w->zl[j] = max2(w->prev_zl[v] * to_scaled, mu0 / w->sl[j]);
-            if (w->has_hi[j]) w->zu[j] = max2(w->prev_zu[v] * to_scaled, mu0 / w->su[j]);
-        }
-        for (int j = 0; j < nb; j++) w->tmp_n[j] = w->grad[j] - w->zl[j] + w->zu[j];
-        for (int i = 0; i < r; i++) w->y[i] = dot(w->Abar[i], w->tmp_n, nb);
-        mul_transpose(w, w->y, w->aty);
-    }
 }
 
-/* A guess is worth starting from only when it nearly satisfies the reduced equalities: the previous frame of a
- * motion does (its residual is the change of the problem, a few %), an unrelated one (random postures) does not
- * and starting from it takes more iterations than a cold start (docs/solver.md). Leaves the guess in x. */
-static int close_guess(sm_ipm_work* w, const double* x) {
+/* Warm start from the previous solution x and its bound multipliers (warm_start 2): each complementarity pair
+ * (s, z) is moved to s z >= mu0 by shifting its small member (an active bound keeps z and gets s = mu0/z, an
+ * inactive one keeps s and gets z = mu0/s, a degenerate one sqrt(mu0) each): centred, and as close to the
+ * previous solution as that allows. mu0 follows how much the problem changed: `change`, the relative residual
+ * of x in the new equalities, or that of the multipliers in the new dual equations if larger; a repeated
+ * problem (a held posture) starts at its solution. */
+static void start_shifted(sm_ipm_work* w, double change) {
+    const int nb = w->nb;
+    const double to_scaled = w->kappa * w->tau;
+    double objective = 0.0, dual_scale = OBJECTIVE_FLOOR, dual = 0.0;
+    eval_gradient(w);
+    for (int j = 0; j < nb; j++) {
+        const int v = w->bounded[j];
+        w->zl[j] = w->has_lo[j] ? w->prev_zl[v] * to_scaled : 0.0;
+        w->zu[j] = w->has_hi[j] ? w->prev_zu[v] * to_scaled : 0.0;
+        w->tmp_n[j] = w->grad[j] - w->zl[j] + w->zu[j];
+        objective += w->cost[j] * w->x[j] * w->x[j] * w->x[j];
+        dual_scale = max2(dual_scale, max2(fabs(w->grad[j]), max2(w->zl[j], w->zu[j])));
+    }
+    fit_multipliers(w);
+    for (int j = 0; j < nb; j++) dual = max2(dual, fabs(w->tmp_n[j] - w->aty[j]));
+    change = max2(max2(change, dual / dual_scale), SHIFT_FLOOR);
+    const double mu0 = SHIFT_MU0 * change * max2(objective, OBJECTIVE_FLOOR) / (w->nbounds ? w->nbounds : 1);
+    const double root = sqrt(mu0);
+    for (int j = 0; j < nb; j++) {
+        const double quarter = w->has_lo[j] && w->has_hi[j] ? 0.25 * (w->hi[j] - w->lo[j]) : HUGE_VAL;
+        if (w->has_lo[j]) w->x[j] = max2(w->x[j], w->lo[j] + min2(quarter, mu0 / max2(w->zl[j], root)));
+        if (w->has_hi[j]) w->x[j] = min2(w->x[j], w->hi[j] - min2(quarter, mu0 / max2(w->zu[j], root)));
+        w->sl[j] = w->has_lo[j] ? w->x[j] - w->lo[j] : 0.0;
+        w->su[j] = w->has_hi[j] ? w->hi[j] - w->x[j] : 0.0;
+        if (w->has_lo[j]) w->zl[j] = max2(w->zl[j], mu0 / w->sl[j]);
+        if (w->has_hi[j]) w->zu[j] = max2(w->zu[j], mu0 / w->su[j]);
+    }
+    eval_gradient(w);
+    for (int j = 0; j < nb; j++) w->tmp_n[j] = w->grad[j] - w->zl[j] + w->zu[j];
+    fit_multipliers(w);
+}
+
+/* The relative residual of the caller's guess in the reduced equalities, |Abar x - bbar| / |bbar|; leaves the
+ * guess in x. A guess is worth starting from only when it is small: the previous frame of a motion (its residual
+ * is the change of the problem, a few %), not an unrelated one (random postures), from which a warm start takes
+ * more iterations than a cold one (docs/solver.md). */
+static double guess_residual(sm_ipm_work* w, const double* x) {
     double r2 = 0.0;
     for (int j = 0; j < w->nb; j++) w->x[j] = x[w->bounded[j]] / w->tau;
     for (int i = 0; i < w->r; i++) {
         const double ri = dot(w->Abar[i], w->x, w->nb) - w->bbar[i];
         r2 += ri * ri;
     }
-    return sqrt(r2) <= WARM_RESIDUAL * sqrt(dot(w->bbar, w->bbar, w->r));
+    const double b2 = dot(w->bbar, w->bbar, w->r);
+    return r2 == 0.0 ? 0.0 : b2 > 0.0 ? sqrt(r2 / b2) : HUGE_VAL;
 }
 
 /* ---- iterations ------------------------------------------------------------------------------------------ */
@@ -569,12 +604,12 @@ int sm_ipm_solve(sm_ipm_work* w, const sm_ipm_settings* settings, int n, int m, 
     scale(w, cost, lo, hi);
     const int multipliers = settings->warm_start == 2 && w->has_duals == 1 && w->prev_n == n;
     w->has_duals = 0; /* until this solve converges */
-    if (settings->warm_start && close_guess(w, x)) {
-        if (multipliers) start(w, MARGIN_WARM_DUALS, MU0_WARM_DUALS, 1);
-        else start(w, MARGIN_WARM, MU0_WARM, 0);
-    } else {
+    const double change = settings->warm_start ? guess_residual(w, x) : HUGE_VAL;
+    if (change <= WARM_RESIDUAL && multipliers) start_shifted(w, change);
+    else if (change <= WARM_RESIDUAL) start(w, MARGIN_WARM, MU0_WARM);
+    else {
         memcpy(w->x, w->tmp_n, sizeof w->x); /* the least-norm solution left there by scale() */
-        start(w, MARGIN_COLD, MU0_COLD, 0);
+        start(w, MARGIN_COLD, MU0_COLD);
     }
 
     const double b_norm = sqrt(dot(b, b, m));
