@@ -22,7 +22,8 @@
 #define SHIFT_MU0 1.0     /* warm start with multipliers: mu0 = this x change x objective / bounds ... */
 #define SHIFT_FLOOR 1e-12 /* ... the change (relative residuals of the guess) taken as at least this */
 #define MU_COUPLING 0.3     /* centring target >= this x mu_start x (primal residual / its start value) */
-#define STEP_FRACTION 0.99    /* fraction of the step to the boundary */
+#define STEP_FRACTION 0.99    /* fraction of the step to the boundary ... */
+#define STEP_FRACTION_LATE 0.9999 /* ... once the equalities hold (no certificate possible) */
 #define MIN_STEP 1e-10        /* a shorter step means the Newton directions are no longer useful */
 #define OBJECTIVE_FLOOR 1e-6  /* scaled units (largest cost 1, force scale 1): floors of the relative tests */
 #define INFEASIBLE_TOL 1e-9   /* Farkas certificate margin, scaled units */
@@ -473,11 +474,12 @@ static void solve_normal(const sm_ipm_work* w, double* v) {
 
 /* Newton direction for the complementarity right-hand sides comp_l, comp_u (see docs/solver.md). The
  * reciprocals of the slacks are 0 for absent bounds, so those pairs drop out without a branch. */
-static void direction(sm_ipm_work* w, double* dx, double* dy, double* dzl, double* dzu, double* atdy) {
+static void direction(sm_ipm_work* w, const double* res_dual, double* dx, double* dy, double* dzl, double* dzu,
+                      double* atdy) {
     const int nb = w->nb, r = w->r;
     double *rhat = w->tmp_n, scaled_rhat[SM_IPM_N];
     for (int j = 0; j < nb; j++) {
-        rhat[j] = w->comp_l[j] * w->inv_sl[j] - w->comp_u[j] * w->inv_su[j] - w->res_dual[j];
+        rhat[j] = w->comp_l[j] * w->inv_sl[j] - w->comp_u[j] * w->inv_su[j] - res_dual[j];
         scaled_rhat[j] = rhat[j] * w->inv_diag[j];
     }
     for (int i = 0; i < r; i++) dy[i] = -w->res_primal[i] - dot(w->Abar[i], scaled_rhat, nb);
@@ -638,8 +640,11 @@ int sm_ipm_solve(sm_ipm_work* w, const sm_ipm_settings* settings, int n, int m, 
             }
         }
         /* a certificate is looked for only when the equalities stop improving (halving per iteration) and
-         * only while one could exist (see could_certify) */
-        if (primal > 0.5 * primal_before && could_certify(w) &&
+         * only while one could exist (see could_certify); after that the iterations may go closer to the bounds
+         * and correct for the curvature of the gradient (the iterates need no longer stay well inside for an
+         * infeasible problem to show itself) */
+        const int late = !could_certify(w);
+        if (primal > 0.5 * primal_before && !late &&
             (certifies_infeasible(w, w->y) || certifies_infeasible(w, w->dy))) {
             fail(info, SM_IPM_INFEASIBLE, "infeasible: no x within the bounds satisfies A x = b (Farkas certificate at iteration %d)", it);
             break;
@@ -666,7 +671,7 @@ int sm_ipm_solve(sm_ipm_work* w, const sm_ipm_settings* settings, int n, int m, 
             w->comp_l[j] = -w->sl[j] * w->zl[j];
             w->comp_u[j] = -w->su[j] * w->zu[j];
         }
-        direction(w, w->ax, w->ay, w->azl, w->azu, w->tmp_n2);
+        direction(w, w->res_dual, w->ax, w->ay, w->azl, w->azu, w->tmp_n2);
         const double a_aff = min2(1.0, step_to_boundary(w, w->ax, w->azl, w->azu));
         double mu_aff = 0.0;
         for (int j = 0; j < nb; j++) /* (z and dz are 0 without the bound) */
@@ -684,9 +689,17 @@ int sm_ipm_solve(sm_ipm_work* w, const sm_ipm_settings* settings, int n, int m, 
             w->comp_l[j] = target - w->sl[j] * w->zl[j] - w->ax[j] * w->azl[j];
             w->comp_u[j] = target - w->su[j] * w->zu[j] + w->ax[j] * w->azu[j];
         }
-        direction(w, w->dx, w->dy, w->dzl, w->dzu, w->atdy);
-        const double a = min2(1.0, STEP_FRACTION * step_to_boundary(w, w->dx, w->dzl, w->dzu));
+        /* late, the gradient's own second-order term 3 w dx^2 (as Mehrotra's dx dz for the complementarity) */
+        double res_dual[SM_IPM_N];
+        for (int j = 0; j < nb; j++) res_dual[j] = w->res_dual[j] + (late ? 3.0 * w->cost[j] * w->ax[j] * w->ax[j] : 0.0);
+        direction(w, res_dual, w->dx, w->dy, w->dzl, w->dzu, w->atdy);
+        const double a = min2(1.0, (late ? STEP_FRACTION_LATE : STEP_FRACTION) * step_to_boundary(w, w->dx, w->dzl, w->dzu));
         if (!finite_direction(w)) { fail(info, SM_IPM_NUMERICAL, "the Newton direction is not finite at iteration %d", it); break; }
+        if (!(a >= MIN_STEP) && !late && /* a last look for a certificate, the affine direction's too */
+            (certifies_infeasible(w, w->y) || certifies_infeasible(w, w->dy) || certifies_infeasible(w, w->ay))) {
+            fail(info, SM_IPM_INFEASIBLE, "infeasible: no x within the bounds satisfies A x = b (Farkas certificate at iteration %d)", it);
+            break;
+        }
         if (!(a >= MIN_STEP)) { fail(info, SM_IPM_NUMERICAL, "step length %.3g at iteration %d: no progress", a, it); break; }
         for (int j = 0; j < nb; j++) {
             w->x[j] += a * w->dx[j];
