@@ -439,9 +439,10 @@ static measures residuals(sm_ipm_work* w) {
 static int factor_normal(sm_ipm_work* w) {
     const int r = w->r, nb = w->nb;
     double largest = 0.0;
-    for (int i = 0; i < r; i++) {
-        double* restrict row = w->scaled[i]; /* (restrict: the loop vectorises) */
-        for (int j = 0; j < nb; j++) row[j] = w->Abar[i][j] * w->inv_diag[j];
+    for (int i = 0; i < r; i++) { /* (restrict: the loop vectorises) */
+        double* restrict row = w->scaled[i];
+        const double *restrict a = w->Abar[i], *restrict d = w->inv_diag;
+        for (int j = 0; j < nb; j++) row[j] = a[j] * d[j];
     }
     for (int i = 0; i < r; i++)
         for (int k = 0; k <= i; k++) w->normal[i][k] = dot(w->scaled[i], w->Abar[k], nb);
@@ -460,15 +461,19 @@ static int factor_normal(sm_ipm_work* w) {
     return 1;
 }
 
-static void solve_normal(const sm_ipm_work* w, double* v) {
+/* L L^T v = rhs in place; the backward substitution runs along the rows of L too (axpy form). */
+static void solve_normal(const sm_ipm_work* w, double* restrict v) {
     const int r = w->r;
     for (int i = 0; i < r; i++) {
-        for (int c = 0; c < i; c++) v[i] -= w->normal[i][c] * v[c];
-        v[i] /= w->normal[i][i];
+        const double* restrict row = w->normal[i];
+        double s = v[i];
+        for (int c = 0; c < i; c++) s -= row[c] * v[c];
+        v[i] = s / row[i];
     }
     for (int i = r - 1; i >= 0; i--) {
-        for (int c = i + 1; c < r; c++) v[i] -= w->normal[c][i] * v[c];
-        v[i] /= w->normal[i][i];
+        const double* restrict row = w->normal[i];
+        const double vi = v[i] /= row[i];
+        for (int c = 0; c < i; c++) v[c] -= row[c] * vi;
     }
 }
 
