@@ -1,6 +1,7 @@
 /* test_ipm.c - C-level checks of the dense solver (run by tests/test_solver.py under the sanitizers):
  * a closed-form load sharing, NULL settings, a workspace copied with memcpy behaving as the original (FMU
- * states), and bad input giving a status with a finite x. Prints "ok" and exits 0 when all pass. */
+ * states), bad input giving a status with a finite x, capacity, and a repeated problem warm-started at its
+ * solution. Prints "ok" and exits 0 when all pass. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -68,6 +69,19 @@ int main(void) {
     b = 100.0;
     CHECK(sm_ipm_solve(&first, NULL, 3, 1, A, &b, cost, lo, hi, x, &info) == SM_IPM_INFEASIBLE);
     for (int i = 0; i < 3; i++) CHECK(isfinite(x[i]) && x[i] >= 0.0 && x[i] <= 100.0);
+
+    /* a repeated problem, warm-started from its own solution and multipliers (a held posture): an active upper
+     * bound (the strongest muscle capped), a lower bound away from 0; the start is already optimal */
+    problem(A, cost, lo, hi, 30.0, &b);
+    hi[2] = 200.0;
+    lo[0] = 150.0;
+    double x3[3] = {0, 0, 0}, again[3];
+    CHECK(sm_ipm_solve(&first, NULL, 3, 1, A, &b, cost, lo, hi, x3, &info) == SM_IPM_CONVERGED);
+    CHECK(fabs(x3[2] - 200.0) <= 1e-6 && fabs(x3[0] - 150.0) <= 1e-6); /* both bounds active */
+    memcpy(again, x3, sizeof x3);
+    CHECK(sm_ipm_solve(&first, &settings, 3, 1, A, &b, cost, lo, hi, again, &info1) == SM_IPM_CONVERGED);
+    for (int i = 0; i < 3; i++) CHECK(isfinite(again[i]) && fabs(again[i] - x3[i]) <= 1e-6 * x3[2]);
+    CHECK(info1.iterations <= 2 && fabs(info1.objective - info.objective) <= 1e-9 * info.objective);
 
     if (failures) return 1;
     printf("ok\n");

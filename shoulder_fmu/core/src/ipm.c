@@ -386,12 +386,21 @@ static void start_shifted(sm_ipm_work* w, double change) {
     change = max2(max2(change, dual / dual_scale), SHIFT_FLOOR);
     const double mu0 = SHIFT_MU0 * change * max2(objective, OBJECTIVE_FLOOR) / (w->nbounds ? w->nbounds : 1);
     const double root = sqrt(mu0);
-    for (int j = 0; j < nb; j++) {
+    for (int j = 0; j < nb; j++) { /* (a shifted slack is set itself: x = lo + s may round to lo) */
         const double quarter = w->has_lo[j] && w->has_hi[j] ? 0.25 * (w->hi[j] - w->lo[j]) : HUGE_VAL;
-        if (w->has_lo[j]) w->x[j] = max2(w->x[j], w->lo[j] + min2(quarter, mu0 / max2(w->zl[j], root)));
-        if (w->has_hi[j]) w->x[j] = min2(w->x[j], w->hi[j] - min2(quarter, mu0 / max2(w->zu[j], root)));
+        const double shift_l = min2(quarter, mu0 / max2(w->zl[j], root)), shift_u = min2(quarter, mu0 / max2(w->zu[j], root));
         w->sl[j] = w->has_lo[j] ? w->x[j] - w->lo[j] : 0.0;
         w->su[j] = w->has_hi[j] ? w->hi[j] - w->x[j] : 0.0;
+        if (w->has_lo[j] && !(w->sl[j] >= shift_l)) {
+            w->sl[j] = shift_l;
+            w->x[j] = w->lo[j] + shift_l;
+            if (w->has_hi[j]) w->su[j] = w->hi[j] - w->x[j];
+        }
+        if (w->has_hi[j] && !(w->su[j] >= shift_u)) {
+            w->su[j] = shift_u;
+            w->x[j] = w->hi[j] - shift_u;
+            if (w->has_lo[j]) w->sl[j] = w->x[j] - w->lo[j];
+        }
         if (w->has_lo[j]) w->zl[j] = max2(w->zl[j], mu0 / w->sl[j]);
         if (w->has_hi[j]) w->zu[j] = max2(w->zu[j], mu0 / w->su[j]);
     }
