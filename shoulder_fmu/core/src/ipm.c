@@ -1,8 +1,9 @@
 /* ipm.c - dense primal-dual interior-point method (Mehrotra predictor-corrector) for
  *     minimise  sum_i cost_i x_i^3   subject to   A x = b,   lo <= x <= hi        (seed 2.4.4, SPEC 4.4)
  * One solve: check the input, reduce the problem to its bounded variables (fixed ones substituted, free ones
- * eliminated exactly, equalities orthonormalised), scale it, start (cold, or from the caller's guess pushed
- * into the interior), iterate, map back. Derivation, criteria and warm start: docs/solver.md. */
+ * eliminated exactly, equalities orthonormalised), scale it, start (cold, or from the caller's guess when it
+ * nearly satisfies the new equalities), iterate, map back. Derivation, criteria, warm start and what was
+ * measured: docs/solver.md. */
 #include <float.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -21,6 +22,7 @@
 #define WARM_RESIDUAL 0.3 /* a guess violating the reduced equalities by more (relative to |b|) is not used */
 #define SHIFT_MU0 1.0     /* warm start with multipliers: mu0 = this x change x objective / bounds ... */
 #define SHIFT_FLOOR 1e-12 /* ... the change (relative residuals of the guess) taken as at least this */
+#define SHIFT_LOWER 0.1   /* ... and every lower slack at least this x change */
 #define MU_COUPLING 0.3     /* centring target >= this x mu_start x (primal residual / its start value) */
 #define STEP_FRACTION 0.99    /* fraction of the step to the boundary ... */
 #define STEP_FRACTION_LATE 0.9999 /* ... once the equalities hold (no certificate possible) */
@@ -367,7 +369,9 @@ static void start(sm_ipm_work* w, double margin, double mu0_fraction) {
  * inactive one keeps s and gets z = mu0/s, a degenerate one sqrt(mu0) each): centred, and as close to the
  * previous solution as that allows. mu0 follows how much the problem changed: `change`, the relative residual
  * of x in the new equalities, or that of the multipliers in the new dual equations if larger; a repeated
- * problem (a held posture) starts at its solution. */
+ * problem (a held posture) starts at its solution. A variable at its lower bound (an inactive muscle) may have
+ * to leave it by about the change: its slack starts at least SHIFT_LOWER x change, so that a muscle switching
+ * on converges as far as from a cold start. */
 static void start_shifted(sm_ipm_work* w, double change) {
     const int nb = w->nb;
     const double to_scaled = w->kappa * w->tau;
@@ -388,7 +392,8 @@ static void start_shifted(sm_ipm_work* w, double change) {
     const double root = sqrt(mu0);
     for (int j = 0; j < nb; j++) { /* (a shifted slack is set itself: x = lo + s may round to lo) */
         const double quarter = w->has_lo[j] && w->has_hi[j] ? 0.25 * (w->hi[j] - w->lo[j]) : HUGE_VAL;
-        const double shift_l = min2(quarter, mu0 / max2(w->zl[j], root)), shift_u = min2(quarter, mu0 / max2(w->zu[j], root));
+        const double shift_l = min2(quarter, max2(mu0 / max2(w->zl[j], root), SHIFT_LOWER * change));
+        const double shift_u = min2(quarter, mu0 / max2(w->zu[j], root));
         w->sl[j] = w->has_lo[j] ? w->x[j] - w->lo[j] : 0.0;
         w->su[j] = w->has_hi[j] ? w->hi[j] - w->x[j] : 0.0;
         if (w->has_lo[j] && !(w->sl[j] >= shift_l)) {
