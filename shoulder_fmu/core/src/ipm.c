@@ -139,7 +139,7 @@ static int check_input(const sm_ipm_settings* set, int n, int m, const double* A
  * Rows are equilibrated (unit norm). Householder reflections with column pivoting (the rank) and row pivoting
  * (the largest entry of the column as pivot) triangularise the free columns: Q^T A_F = [R; 0]. Applied to the
  * bounded columns and the right-hand side, the rows below R are the equalities on the bounded variables alone,
- * which row-pivoted Gram-Schmidt (two passes, "twice is enough") makes orthonormal. The row pivoting keeps the
+ * which row-pivoted Gram-Schmidt makes orthonormal (orthonormalise_rows). The row pivoting keeps the
  * reflectors as sparse as the columns: a free column with one nonzero (an SC force component, in its own force
  * row) needs no reflection, and a reflector only touches the rows where it is nonzero. */
 static void swap_rows(sm_ipm_work* w, int a, int b) {

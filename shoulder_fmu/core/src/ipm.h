@@ -2,7 +2,7 @@
  * shoulder.h; the layout is here so that sm_data can hold a workspace by value (copied with memcpy).
  *
  * The solver works on a reduced problem (docs/solver.md): fixed variables are substituted, the free
- * (unbounded, cost-free) ones are eliminated exactly through an orthonormal basis of their columns, and the
+ * (unbounded, cost-free) ones are eliminated exactly by Householder reflections of their columns, and the
  * remaining equalities are replaced by an equivalent set with orthonormal rows. Only the bounded variables
  * enter the interior-point iterations. */
 #ifndef SM_IPM_H
@@ -47,7 +47,7 @@ struct sm_ipm_work {
     double ax[SM_IPM_N], ay[SM_IPM_M], azl[SM_IPM_N], azu[SM_IPM_N];     /* affine (predictor) direction */
     double comp_l[SM_IPM_N], comp_u[SM_IPM_N]; /* right-hand sides of the complementarity rows */
     double aty[SM_IPM_N], atdy[SM_IPM_N];  /* Abar^T y, updated with the steps; Abar^T dy of the last step */
-    double tmp_n[SM_IPM_N], tmp_n2[SM_IPM_N], tmp_m[SM_IPM_M];
+    double tmp_n[SM_IPM_N], tmp_n2[SM_IPM_N];
     /* after a converged solve: its bound multipliers in caller units, per caller variable (warm_start 2) */
     int has_duals, prev_n;
     double prev_zl[SM_IPM_N], prev_zu[SM_IPM_N];
