@@ -32,8 +32,11 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
 def reach(frames: int) -> pd.DataFrame:
+    """Continuous forward reaching at 100 frames/s, never still: out in 1 s and back in 1 s, over and over
+    (minimum-jerk; elevation 5-90 deg, elbow 90-10 deg), holding 20 N. A held posture would flatter the solver:
+    its frames repeat the previous problem and need no iterations."""
     t = np.arange(frames) / 100.0
-    s = np.clip(t, 0, 1)
+    s = 1.0 - np.abs(t % 2.0 - 1.0)  # 0 -> 1 -> 0 every 2 s
     blend = 10 * s**3 - 15 * s**4 + 6 * s**5
     return validate_task(pd.DataFrame({"time_s": t, "shoulder_plane_of_elevation_deg": 90.0,
                                        "shoulder_elevation_deg": 5 + 85 * blend, "elbow_flexion_deg": 90 - 80 * blend,
