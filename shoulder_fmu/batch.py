@@ -369,6 +369,33 @@ def _worker_version() -> str:
 # --------------------------------------------------------------------------------------------------- executors
 
 
+#: What the forkserver imports once, so that each worker forked from it starts with them (~0.7 s of imports).
+#: '__main__' takes effect only on Pythons with CPython gh-126631 fixed; before, each worker runs the main script's
+#: top level again, which is cheap once the package is preloaded.
+FORKSERVER_PRELOAD = ["__main__", "shoulder_fmu.batch", "pyarrow.parquet"]
+
+
+def _start_forkserver(context) -> None:
+    """Start this process's forkserver (once) with FORKSERVER_PRELOAD imported in it.
+
+    The forkserver is a new ``python -c`` whose sys.path starts with the working directory (CPython 3.11-3.12 ignore
+    the parent's sys.path there: gh-117378). Run from a source checkout, ``shoulder_fmu`` then resolved to the
+    unbuilt sources, the preload failed silently and every worker imported the package on its first chunk: 2 s of
+    each batch on a 2-core machine. PYTHONSAFEPATH=1 (while the forkserver starts) leaves the directory out."""
+    from multiprocessing import forkserver
+
+    context.set_forkserver_preload(FORKSERVER_PRELOAD)
+    saved = os.environ.get("PYTHONSAFEPATH")
+    os.environ["PYTHONSAFEPATH"] = "1"
+    try:
+        forkserver.ensure_running()
+    finally:
+        if saved is None:
+            del os.environ["PYTHONSAFEPATH"]
+        else:
+            os.environ["PYTHONSAFEPATH"] = saved
+
+
 class _LocalExecutor:
     """Worker processes on this machine (forkserver: each worker starts from a clean process with the package
     imported once). A worker that dies breaks the pool; the runner then starts a new one."""
@@ -381,9 +408,7 @@ class _LocalExecutor:
 
     def start(self):
         context = multiprocessing.get_context("forkserver")
-        # what the workers use, and the main module: without it every new worker runs the main script again
-        # (multiprocessing's spawn rule), which cost a benchmark script 1.2 s per worker and batch
-        context.set_forkserver_preload(["__main__", "shoulder_fmu.batch", "pyarrow.parquet"])
+        _start_forkserver(context)
         self._pool = concurrent.futures.ProcessPoolExecutor(self.workers, mp_context=context)
 
     def submit(self, *args):

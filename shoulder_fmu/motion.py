@@ -4,7 +4,6 @@ run forward and backward (zero lag), then the central differences of the seed's 
 from __future__ import annotations
 
 import numpy as np
-from scipy import signal
 
 from shoulder_fmu.errors import InputError
 
@@ -25,6 +24,8 @@ def sample_interval(time_s: np.ndarray) -> float:
 
 def lowpass(x: np.ndarray, dt: float, cutoff_hz: float = 6.0) -> np.ndarray:
     """Zero-lag second-order Butterworth low-pass along axis 0 (scipy filtfilt)."""
+    from scipy import signal  # here, not at the top: importing scipy.signal is two thirds of importing the package
+
     nyquist = 0.5 / dt
     if not 0 < cutoff_hz < nyquist:
         raise InputError(f"filter cut-off {cutoff_hz} Hz must lie between 0 and the Nyquist frequency {nyquist:g} Hz",

@@ -4,6 +4,8 @@ others kept; reruns skip finished work; results written atomically (docs/batch.m
 import os
 import pathlib
 import signal
+import subprocess
+import sys
 import threading
 
 import numpy as np
@@ -166,6 +168,26 @@ def test_a_dead_local_worker_process_loses_nothing(job, tmp_path):
     reference = run_batch(tasks, subjects, output=tmp_path / "reference", workers=1)
     assert (reference.index.status == "ok").all()
     assert_same_results(read_results(tmp_path / "out"), read_results(tmp_path / "reference"))
+
+
+def test_workers_start_with_the_package_imported_even_from_a_source_checkout(tmp_path):
+    # the forkserver is a `python -c` whose sys.path starts with the working directory: from a source checkout
+    # (an unbuilt shoulder_fmu/ there) its preload failed silently and every worker imported the package again
+    checkout = tmp_path / "checkout"
+    (checkout / "shoulder_fmu").mkdir(parents=True)
+    (checkout / "shoulder_fmu" / "__init__.py").write_text("raise ImportError('the unbuilt sources')\n")
+    script = tmp_path / "probe.py"
+    script.write_text(
+        "if __name__ == '__main__':\n"
+        "    from shoulder_fmu import batch\n"
+        "    pool = batch._LocalExecutor(1)\n"
+        "    pool.start()\n"  # the probe is a builtin: unpickling it imports nothing
+        "    print(pool._pool.submit(eval, \"sorted(m for m in ('shoulder_fmu.batch', 'pyarrow.parquet', "
+        "'scipy.signal') if m in __import__('sys').modules)\").result())\n"
+        "    pool.close()\n")
+    run = subprocess.run([sys.executable, str(script)], cwd=checkout, capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.split("\n")[0] == "['pyarrow.parquet', 'shoulder_fmu.batch']"  # and scipy.signal is not needed
 
 
 @pytest.fixture
