@@ -17,11 +17,13 @@ from __future__ import annotations
 import concurrent.futures
 import dataclasses
 import hashlib
+import itertools
 import json
 import math
 import multiprocessing
 import os
 import pathlib
+import queue
 import re
 import socket
 import sys
@@ -406,6 +408,10 @@ class _LocalExecutor:
         self.workers = workers
         self._pool = None
 
+    def warm(self):
+        """Start the forkserver now (it imports the package while the client reads the tasks)."""
+        _start_forkserver(multiprocessing.get_context("forkserver"))
+
     def start(self):
         context = multiprocessing.get_context("forkserver")
         _start_forkserver(context)
@@ -413,9 +419,6 @@ class _LocalExecutor:
 
     def submit(self, *args):
         return self._pool.submit(run_chunk, *args)
-
-    def as_completed(self, futures):
-        return concurrent.futures.as_completed(futures)
 
     def broken(self, exc: BaseException) -> bool:
         return isinstance(exc, concurrent.futures.process.BrokenProcessPool)
@@ -440,12 +443,14 @@ class _DaskExecutor:
         self.scheduler, self.client, self.retries, self.timeout_s = scheduler, client, retries, timeout_s
         self._own = client is None
 
+    def warm(self):
+        pass
+
     def start(self):
         try:
             import distributed
         except ImportError:  # pragma: no cover - a dependency of the package
             raise BatchError("--scheduler needs the 'distributed' package (pip install distributed)") from None
-        self._distributed = distributed
         if self.client is None:
             try:
                 self.client = distributed.Client(self.scheduler, timeout=self.timeout_s)
@@ -462,9 +467,6 @@ class _DaskExecutor:
 
     def submit(self, *args):
         return self.client.submit(run_chunk, *args, pure=False, retries=self.retries)
-
-    def as_completed(self, futures):
-        return self._distributed.as_completed(futures)
 
     def broken(self, exc: BaseException) -> bool:
         return False
@@ -697,50 +699,29 @@ def run_batch(tasks: Sequence[TaskSpec], subjects: Sequence[SubjectRun] | None, 
     ids = [t.id for t in tasks]
     if len(set(ids)) != len(ids):
         raise InputError(f"task ids are not unique: {sorted({i for i in ids if ids.count(i) > 1})}", field="tasks")
-    prepared = [_prepare_task(t, options) for t in tasks]
-
-    rows: dict[tuple[str, str], dict] = {}
-    tables: dict[tuple[str, str], pd.DataFrame] = {}
-    work = []  # (prepared task, [SubjectRun]) still to run
-    for p in prepared:
-        runs = list(subjects) if subjects else [_own_subject(p)]
-        todo = []
-        for run in runs:
-            row = _index_row(p, run)
-            rows[(p.spec.id, run.id)] = row
-            if p.error:
-                row.update(status="failed", error=p.error)
-                continue
-            key = _run_key(p.digest, run, p.options)
-            row["_key"] = key
-            if output is not None:
-                meta = read_finished(result_path(output, p.spec.id, run.id))
-                if meta is not None and meta.get("key") == key:
-                    row.update(status="ok", reused=True, **meta["summary"])
-                    row["result"] = str(result_path(output, p.spec.id, run.id).relative_to(output))
-                    continue
-            todo.append(run)
-        if todo:
-            work.append((p, todo))
-
-    total = len(rows)
+    total = sum(len(subjects) if subjects else 1 for _ in tasks)
     bar = progress if isinstance(progress, Progress) else Progress(total, enabled=bool(progress))
     bar.total = total
-    finished = [r for r in rows.values() if r["status"] is not None]
-    bar.skip(len(finished), sum(r["status"] == "failed" for r in finished))
+    rows: dict[tuple[str, str], dict] = {}
+    tables: dict[tuple[str, str], pd.DataFrame] = {}
 
-    if work:
-        executor = (_DaskExecutor(scheduler, client, timeout_s=connect_timeout_s) if (scheduler or client is not None)
-                    else _LocalExecutor(workers or os.cpu_count() or 1))
-        executor.start()
-        try:
-            mode = "parquet" if output is not None else "table" if keep_tables else "summary"
-            _execute(executor, work, rows, tables, output, mode, bar, on_outcome, max_pool_restarts)
-        finally:
-            executor.close()
-        name = executor.name
-    else:
-        name = "none"
+    def work():  # (prepared task, [SubjectRun] still to run), one task after the other
+        for spec in tasks:
+            p = _prepare_task(spec, options)
+            todo = _plan(p, list(subjects) if subjects else [_own_subject(p)], rows, output, bar)
+            if todo:
+                yield p, todo
+
+    executor = (_DaskExecutor(scheduler, client, timeout_s=connect_timeout_s) if (scheduler or client is not None)
+                else _LocalExecutor(workers or os.cpu_count() or 1))
+    try:
+        if tasks:
+            executor.warm()
+        mode = "parquet" if output is not None else "table" if keep_tables else "summary"
+        ran = _execute(executor, work(), rows, tables, output, mode, bar, on_outcome, max_pool_restarts)
+    finally:
+        executor.close()
+    name = executor.name if ran else "none"
 
     index = pd.DataFrame([{c: r.get(c) for c in INDEX_COLUMNS} for r in rows.values()], columns=INDEX_COLUMNS)
     index["reused"] = index["reused"].astype(bool)
@@ -748,6 +729,32 @@ def run_batch(tasks: Sequence[TaskSpec], subjects: Sequence[SubjectRun] | None, 
         atomic_write_parquet(index, output / f"{INDEX_NAME}.parquet")
         atomic_write_csv(index, output / f"{INDEX_NAME}.csv")
     return BatchResult(index, tables, output, time.perf_counter() - started, name)
+
+
+def _plan(p: _Prepared, runs: list[SubjectRun], rows: dict, output: pathlib.Path | None, bar: Progress) -> list[SubjectRun]:
+    """The index rows of one prepared task's runs. Runs that need no work (the task could not be read, or a
+    finished result with the same key is there) are complete and counted on the bar; returns the others."""
+    todo, failed, reused = [], 0, 0
+    for run in runs:
+        row = _index_row(p, run)
+        rows[(p.spec.id, run.id)] = row
+        if p.error:
+            row.update(status="failed", error=p.error)
+            failed += 1
+            continue
+        key = _run_key(p.digest, run, p.options)
+        row["_key"] = key
+        if output is not None:
+            meta = read_finished(result_path(output, p.spec.id, run.id))
+            if meta is not None and meta.get("key") == key:
+                row.update(status="ok", reused=True, **meta["summary"])
+                row["result"] = str(result_path(output, p.spec.id, run.id).relative_to(output))
+                reused += 1
+                continue
+        todo.append(run)
+    if failed or reused:
+        bar.skip(failed + reused, failed)
+    return todo
 
 
 def _own_subject(p: _Prepared) -> SubjectRun:
@@ -763,26 +770,37 @@ def _index_row(p: _Prepared, run: SubjectRun) -> dict:
             **dict.fromkeys(SUMMARY_COLUMNS), "seconds": 0.0, "process": "", "reused": False, "result": ""}
 
 
-def _execute(executor, work, rows, tables, output, mode, bar, on_outcome, max_pool_restarts) -> None:
-    """Submit every chunk, record each outcome as it arrives; resubmit what a broken local pool lost."""
-    pending = {}
-    for p, runs in work:
-        for chunk in _chunks(runs, len(p.time), getattr(executor, "workers", 1)):
-            pending[len(pending)] = (p, chunk)
-    restarts = 0
-    while pending:
-        futures, broken = {}, False
-        for cid, (p, chunk) in pending.items():
+def _execute(executor, work, rows, tables, output, mode, bar, on_outcome, max_pool_restarts) -> bool:
+    """Submit each task's chunks as soon as the task is prepared (the workers start on the first task while the
+    client reads the others) and record every outcome as it arrives, also between tasks; resubmit what a broken
+    local pool lost. Returns whether there was any work (the executor was started)."""
+    pending: dict[int, tuple] = {}  # chunk id -> (prepared task, runs), until its outcomes are recorded
+    in_flight: dict = {}  # future -> chunk id
+    finished = queue.SimpleQueue()  # futures as they finish (done callbacks run in the executor's threads)
+    broken = False
+
+    def submit(cid: int) -> None:
+        nonlocal broken
+        p, chunk = pending[cid]
+        keys = [rows[(p.spec.id, r.id)]["_key"] for r in chunk]
+        try:
+            future = executor.submit(p.source, p.time, p.x, p.options, chunk, mode, keys)
+        except Exception as exc:
+            if not executor.broken(exc):
+                raise
+            broken = True
+            return
+        in_flight[future] = cid
+        future.add_done_callback(finished.put)
+
+    def collect(block: bool) -> None:
+        nonlocal broken
+        while in_flight:
             try:
-                keys = [rows[(p.spec.id, r.id)]["_key"] for r in chunk]
-                futures[executor.submit(p.source, p.time, p.x, p.options, chunk, mode, keys)] = cid
-            except Exception as exc:
-                if not executor.broken(exc):
-                    raise
-                broken = True
-                break
-        for future in executor.as_completed(futures):
-            cid = futures[future]
+                future = finished.get(block=block)
+            except queue.Empty:
+                return
+            cid = in_flight.pop(future)
             p, chunk = pending[cid]
             try:
                 outcomes = future.result()
@@ -798,16 +816,37 @@ def _execute(executor, work, rows, tables, output, mode, bar, on_outcome, max_po
             del pending[cid]
             for outcome in outcomes:
                 _record(p, outcome, rows, tables, output, bar, on_outcome)
-        if broken and pending:
-            restarts += 1
-            if restarts > max_pool_restarts:
-                for p, chunk in pending.values():
-                    for r in chunk:
-                        _record(p, {"subject": r.id, "status": "failed", "summary": None, "seconds": 0.0,
-                                    "error": f"{p.source}: a worker process died {restarts} times running this batch"},
-                                rows, tables, output, bar, on_outcome)
-                return
-            executor.restart()
+
+    ids = itertools.count()
+    started = False
+    for p, runs in work:
+        if not started:
+            executor.start()
+            started = True
+        for chunk in _chunks(runs, len(p.time), executor.workers):
+            cid = next(ids)
+            pending[cid] = (p, chunk)
+            if not broken:
+                submit(cid)
+        collect(block=False)
+    restarts = 0
+    while True:
+        collect(block=True)
+        if not pending:  # everything recorded; else the rest was lost with a broken pool
+            return started
+        restarts += 1
+        if restarts > max_pool_restarts:
+            for p, chunk in pending.values():
+                for r in chunk:
+                    _record(p, {"subject": r.id, "status": "failed", "summary": None, "seconds": 0.0,
+                                "error": f"{p.source}: a worker process died {restarts} times running this batch"},
+                            rows, tables, output, bar, on_outcome)
+            return started
+        executor.restart()
+        broken = False
+        for cid in list(pending):
+            if not broken:
+                submit(cid)
 
 
 def _record(p: _Prepared, outcome: dict, rows, tables, output, bar, on_outcome) -> None:

@@ -7,6 +7,7 @@ import signal
 import subprocess
 import sys
 import threading
+import time
 
 import numpy as np
 import pandas as pd
@@ -168,6 +169,31 @@ def test_a_dead_local_worker_process_loses_nothing(job, tmp_path):
     reference = run_batch(tasks, subjects, output=tmp_path / "reference", workers=1)
     assert (reference.index.status == "ok").all()
     assert_same_results(read_results(tmp_path / "out"), read_results(tmp_path / "reference"))
+
+
+CLI = str(pathlib.Path(sys.executable).with_name("shoulder-fmu"))
+
+
+def test_ctrl_c_keeps_the_finished_results_and_a_rerun_reuses_them(tmp_path):
+    tasks, out = tmp_path / "tasks", tmp_path / "out"
+    tasks.mkdir()
+    for i in range(8):
+        reach(400, 5.0 * i).to_csv(tasks / f"reach_{i}.csv", index=False)
+    # Ctrl-C in a terminal: SIGINT to the foreground process group, the client and its worker processes
+    proc = subprocess.Popen([CLI, "batch", str(tasks), "-o", str(out), "--subject", "5F,50F,50M,95M", "-j", "2",
+                             "--no-progress"], start_new_session=True, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not list(out.glob("results/*/*/result.parquet")) and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130 and "shoulder-fmu: interrupted" in err, err
+    finished = list(out.glob("results/*/*/result.parquet"))
+    assert 1 <= len(finished) < 32 and all(read_finished(f) is not None for f in finished)  # complete files only
+    assert not list(out.rglob("*.tmp"))
+    result = run_batch(collect_tasks([tasks]), parse_subjects(["5F,50F,50M,95M"]), output=out, workers=2)
+    assert (result.index.status == "ok").all() and len(result.index) == 32
+    assert len(finished) <= result.index.reused.sum() < 32  # what was written before Ctrl-C is not computed again
 
 
 def test_workers_start_with_the_package_imported_even_from_a_source_checkout(tmp_path):
