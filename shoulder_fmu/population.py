@@ -22,14 +22,15 @@ from typing import Sequence
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
 from shoulder_fmu.batch import MARGIN_TOLERANCE, SubjectRun, TaskSpec, run_batch
 from shoulder_fmu.errors import InputError
 from shoulder_fmu.model import Options
 from shoulder_fmu.subject import PERCENTILES, Subject
 
-Z95 = float(stats.norm.ppf(0.95))  #: standard normal score of the 95th percentile (1.645)
+#: Standard normal score of the 95th percentile, scipy.stats.norm.ppf(0.95) (a literal: importing scipy.stats, 0.6-1.5 s,
+#: would otherwise be paid by every CLI command, whose parser shows this module's defaults).
+Z95 = 1.6448536269514722
 PERCENTILE_Z = {5: -Z95, 50: 0.0, 95: Z95}
 #: The core's supported subject range (docs/subject.md); samples outside are drawn again (practically never).
 STATURE_RANGE_M = (1.0, 2.5)
@@ -70,9 +71,13 @@ class SexDistribution:
     strength_sigma: float
 
     def stature_quantile(self, p: float) -> float:
+        from scipy import stats
+
         return self.stature_mean_m + self.stature_sd_m * float(stats.norm.ppf(p / 100.0))
 
     def mass_quantile(self, p: float) -> float:
+        from scipy import stats
+
         return self.mass_shift_kg + math.exp(self.mass_mu + self.mass_sigma * float(stats.norm.ppf(p / 100.0)))
 
 
@@ -194,6 +199,8 @@ def clopper_pearson(k: int, n: int, confidence: float = 0.95) -> tuple[float, fl
     """Exact (Clopper-Pearson) two-sided confidence interval of a binomial share k/n."""
     if n == 0:
         return math.nan, math.nan
+    from scipy import stats
+
     alpha = 1.0 - confidence
     low = 0.0 if k == 0 else float(stats.beta.ppf(alpha / 2, k, n - k + 1))
     high = 1.0 if k == n else float(stats.beta.ppf(1 - alpha / 2, k + 1, n - k))

@@ -216,6 +216,17 @@ def test_workers_start_with_the_package_imported_even_from_a_source_checkout(tmp
     assert run.stdout.split("\n")[0] == "['pyarrow.parquet', 'shoulder_fmu.batch']"  # and scipy.signal is not needed
 
 
+def test_the_cli_parser_and_the_workers_import_no_scipy_stats_or_signal():
+    # start-up of every `shoulder-fmu` command and of every worker process: scipy.signal (filtering, on the client
+    # only) and scipy.stats (population sampling) are imported where used, they were 2 of its 2.7 s
+    code = ("import sys; from shoulder_fmu import batch, cli; cli.build_parser(); "
+            "print(sorted(m for m in ('scipy.signal', 'scipy.stats') if m in sys.modules))")
+    run = subprocess.run([sys.executable, "-c", code], cwd=pathlib.Path(sys.executable).parent, capture_output=True,
+                         text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip() == "[]"
+
+
 @pytest.fixture
 def cluster():
     distributed = pytest.importorskip("distributed")

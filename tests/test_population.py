@@ -17,6 +17,10 @@ from shoulder_fmu.subject import PERCENTILES
 from support import make_task
 
 
+def test_the_95th_percentile_score_is_scipys():
+    assert pop.Z95 == float(stats.norm.ppf(0.95))  # a literal, so that importing the module needs no scipy.stats
+
+
 def test_the_fitted_distributions_reproduce_the_percentiles():
     table = pop.fit_table()
     mass, stature = table[table.quantity == "mass_kg"], table[table.quantity == "stature_m"]
