@@ -11,8 +11,9 @@ Sections:
   2. the OSQP and cvxpy backends through the same pipeline on the same frames, and the solvers alone on the same
      problems: time per frame and the ratio to native                                     target native >= 30x cvxpy
   3. the FMU: set inputs + fmi2DoStep + get outputs through the C host (tests/c/fmu_host.c) and through fmpy
-  4. batch throughput: one job (tasks x subjects, results written) in 1 local process, N local processes and on
-     a Dask LocalCluster of N single-threaded workers (already running, as a cluster would be)
+  4. batch throughput: one job (tasks x subjects, results written) through the native core alone, in 1 local
+     process, N local processes, on a Dask LocalCluster of N single-threaded workers (already running, as a cluster
+     would be) and through the CLI (a new process, as a user runs it); the start-up of a pool and of the cluster
 """
 
 from __future__ import annotations
@@ -103,34 +104,140 @@ def _batch_job(n_tasks: int, frames: int):
     return tasks, parse_subjects(["5F,50F,50M,95M"])
 
 
-def batch_throughput(n_tasks: int, frames: int, repeats: int) -> tuple[dict[str, float], int, int]:
-    """Median seconds of one batch job (results written to a fresh folder each time) per way of running it; the
-    repeats interleaved, each starting with another way (the machine is shared: load comes in bursts)."""
-    import distributed
+def _batch_cli(tasks, subjects, folder: pathlib.Path, workers: int) -> list[str]:
+    """The benchmark job as task files for the CLI, and the command that runs it."""
+    folder.mkdir(parents=True, exist_ok=True)
+    for task in tasks:
+        task.table.to_csv(folder / f"{task.id}.csv", index=False)
+    cli = pathlib.Path(sys.executable).with_name("shoulder-fmu")
+    return [str(cli), "batch", str(folder), "--subject", ",".join(s.id for s in subjects), "-j", str(workers),
+            "--no-progress", "-o"]
 
-    from shoulder_fmu.batch import run_batch
+
+def batch_throughput(n_tasks: int, frames: int, repeats: int) -> tuple[dict[str, float], int, int, dict[str, float]]:
+    """Median seconds of one batch job (results written to a fresh folder each time) per way of running it; the
+    repeats interleaved, each starting with another way (the machine is shared: load comes in bursts). Also the
+    start-up costs (seconds): a Dask LocalCluster, the first local pool of a process, a local pool from a running
+    forkserver."""
+    import subprocess
+
+    import distributed
+    import pandas as pd
+
+    from shoulder_fmu.analysis import run_inputs
+    from shoulder_fmu.batch import _prepare_task, run_batch
+    from shoulder_fmu.model import Options
 
     cores = os.cpu_count() or 1
     tasks, subjects = _batch_job(n_tasks, frames)
-    times: dict[str, list[float]] = {"local, 1 process": [], f"local, {cores} processes": [],
-                                     f"Dask LocalCluster, {cores} workers": []}
-    with tempfile.TemporaryDirectory() as scratch, distributed.LocalCluster(
-            n_workers=cores, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None,
-            silence_logs=40) as cluster, distributed.Client(cluster) as client:
-        run_batch(tasks[:1], subjects[:1], workers=1)  # start the forkserver (once per process, as in the CLI)
-        run_batch(tasks[:cores], subjects[:1], client=client)  # the workers import the package
-        names = list(times)
+    prepared = [_prepare_task(t, Options()) for t in tasks]
+    ways = {
+        "native core alone, 1 process": None,  # what the batch computes, without it: run_inputs for every run
+        "local, 1 process": {"workers": 1},
+        f"local, {cores} processes": {"workers": cores},
+        f"Dask LocalCluster, {cores} workers": "dask",
+        f"shoulder-fmu batch -j {cores} (CLI)": "cli",
+    }
+    times: dict[str, list[float]] = {name: [] for name in ways}
+    startup = {"first local pool of a process": _first_pool_seconds(cores)}
+    with tempfile.TemporaryDirectory() as scratch:
+        cli = _batch_cli(tasks, subjects, pathlib.Path(scratch) / "tasks", cores)
+        start = time.perf_counter()
+        with distributed.LocalCluster(n_workers=cores, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                      dashboard_address=None, silence_logs=40) as cluster, \
+                distributed.Client(cluster) as client:
+            run_batch(tasks[:cores], subjects[:1], client=client)  # the workers import the package
+            startup["Dask LocalCluster"] = time.perf_counter() - start
+            run_batch(tasks[:1], subjects[:1], workers=1)  # start the forkserver (once per process, as in the CLI)
+            startup["local pool from the running forkserver"] = _warm_pool_seconds(cores)
+            names = list(ways)
+            for r in range(repeats):
+                for i in [(r + k) % len(names) for k in range(len(names))]:  # each repeat starts with another way
+                    name, way = names[i], ways[names[i]]
+                    out = pathlib.Path(scratch) / f"{r}-{i}"
+                    start = time.perf_counter()
+                    if way is None:
+                        for p in prepared:
+                            for s in subjects:
+                                run_inputs(p.x, s.subject, p.options, p.source)
+                    elif way == "cli":
+                        subprocess.run(cli + [str(out)], check=True, stdout=subprocess.DEVNULL)
+                    else:
+                        run_batch(tasks, subjects, output=out, **({"client": client} if way == "dask" else way))
+                    times[name].append(time.perf_counter() - start)
+                    if way is not None:  # a fresh folder: everything computed, nothing reused
+                        index = pd.read_parquet(out / "index.parquet")
+                        assert len(index) == len(tasks) * len(subjects) and (index.status == "ok").all()
+                        assert not index.reused.any()
+    return {name: statistics.median(t) for name, t in times.items()}, len(tasks) * len(subjects), frames, startup
+
+
+def batch_stages(n_tasks: int, frames: int, repeats: int = 3) -> dict[str, float]:
+    """Milliseconds of each stage of the batch job, run one after the other in this process (medians over
+    ``repeats``): per task on the client (read, validate, filter, native inputs), per run on a worker (the core;
+    the summary and the Parquet file's bytes), per result on the client (the atomic write with its two fsyncs)."""
+    from shoulder_fmu import batch
+    from shoulder_fmu.analysis import run_inputs
+    from shoulder_fmu.model import Options
+
+    tasks, subjects = _batch_job(n_tasks, frames)
+    stages: dict[str, list[float]] = {"prepare, per task (client)": [], "core, per run (worker)": [],
+                                      "summary + Parquet bytes, per run (worker)": [],
+                                      "atomic write, per result (client)": []}
+    names = list(stages)
+    with tempfile.TemporaryDirectory() as scratch:
         for r in range(repeats):
-            for i in [(r + k) % len(names) for k in range(len(names))]:  # each repeat starts with another way
-                name = names[i]
-                kwargs = ({"workers": 1} if name.startswith("local, 1 ") else {"workers": cores} if name.startswith("local")
-                          else {"client": client})
-                start = time.perf_counter()
-                result = run_batch(tasks, subjects, output=pathlib.Path(scratch) / f"{r}-{i}", **kwargs)
-                times[name].append(time.perf_counter() - start)
-                counts = result.counts()  # a fresh folder: everything computed, nothing reused
-                assert counts["ok"] == len(tasks) * len(subjects) and counts["reused"] == 0, result.failed
-    return {name: statistics.median(t) for name, t in times.items()}, len(tasks) * len(subjects), frames
+            start = time.perf_counter()
+            prepared = [batch._prepare_task(t, Options()) for t in tasks]
+            stages[names[0]].append((time.perf_counter() - start) / len(tasks))
+            core = encode = write = 0.0
+            for p in prepared:
+                for s in subjects:
+                    t0 = time.perf_counter()
+                    out = run_inputs(p.x, s.subject, p.options, p.source)
+                    t1 = time.perf_counter()
+                    data = batch.result_bytes(p.time, out, {"key": "", "summary": batch.summarize(out, p.time)})
+                    t2 = time.perf_counter()
+                    batch.atomic_write_bytes(data, batch.result_path(pathlib.Path(scratch) / str(r), p.spec.id, s.id))
+                    t3 = time.perf_counter()
+                    core, encode, write = core + t1 - t0, encode + t2 - t1, write + t3 - t2
+            runs = len(tasks) * len(subjects)
+            for name, total in zip(names[1:], (core, encode, write)):
+                stages[name].append(total / runs)
+    return {name: 1e3 * statistics.median(t) for name, t in stages.items()}
+
+
+def _first_pool_seconds(workers: int) -> float:
+    """Seconds from nothing to ``workers`` local worker processes that have each answered, in a fresh process that
+    has imported the package (the forkserver starts and imports it too): what one ``shoulder-fmu batch`` pays once."""
+    import subprocess
+
+    code = ("import time; from shoulder_fmu import batch\n"
+            "if __name__ == '__main__':\n"
+            f"    s = time.perf_counter(); e = batch._LocalExecutor({workers}); e.start()\n"
+            f"    [f.result() for f in [e._pool.submit(eval, '0') for _ in range({workers})]]\n"
+            "    print(time.perf_counter() - s); e.close()\n")
+    with tempfile.TemporaryDirectory() as folder:
+        script = pathlib.Path(folder) / "first_pool.py"
+        script.write_text(code)
+        return float(subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                                    check=True).stdout.split()[-1])
+
+
+def _warm_pool_seconds(workers: int, repeats: int = 5) -> float:
+    """Median seconds to start ``workers`` worker processes from this process's running forkserver and get an answer
+    from each, then shut them down: what every local run_batch call pays."""
+    from shoulder_fmu import batch
+
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        executor = batch._LocalExecutor(workers)
+        executor.start()
+        [f.result() for f in [executor._pool.submit(eval, "0") for _ in range(workers)]]
+        executor.close()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
 
 
 def main() -> None:
@@ -216,16 +323,24 @@ def fmu_section(q: bool, summary: list) -> None:
 
 def batch_section(q: bool, summary: list) -> None:
     n_tasks, frames_t, repeats_t = (4, 100, 1) if q else (12, 250, 6)
+    cores = os.cpu_count() or 1
     print(f"\n4. batch throughput: {n_tasks} tasks x 4 subjects of {frames_t} frames, results written, "
-          f"median of {repeats_t} interleaved runs")
-    seconds, runs, frames_per_run = batch_throughput(n_tasks, frames_t, repeats_t)
+          f"median of {repeats_t} interleaved runs. Each local run starts its {cores} worker processes (forked from "
+          "the running forkserver); the Dask cluster runs before timing; the CLI is a new process each time "
+          "(interpreter, imports, reading the task files, its first pool)")
+    seconds, runs, frames_per_run, startup = batch_throughput(n_tasks, frames_t, repeats_t)
     reference = seconds["local, 1 process"]
     for name, s in seconds.items():
-        print(f"   {name:30s} {s:7.2f} s  {runs / s:7.1f} runs/s  {runs * frames_per_run / s:8.0f} frames/s  "
+        print(f"   {name:36s} {s:7.2f} s  {runs / s:7.1f} runs/s  {runs * frames_per_run / s:8.0f} frames/s  "
               f"{reference / s:5.2f} x 1 process")
-    cores = os.cpu_count() or 1
+    print(f"   start-up, {cores} workers: " + ", ".join(f"{k} {v:.2f} s" for k, v in startup.items())
+          + " (the first two not in the times above, the last in every local one)")
+    stages = batch_stages(n_tasks, frames_t)
+    print("   stages, one after the other in this process: "
+          + ", ".join(f"{name} {ms:.1f} ms" for name, ms in stages.items()))
     local, dask = seconds[f"local, {cores} processes"], seconds[f"Dask LocalCluster, {cores} workers"]
     summary.append((f"batch, local {cores} processes, frames/s", f"{runs * frames_per_run / local:.0f}", "", ""))
+    summary.append((f"batch, local {cores} processes / 1 process, speed", f"{reference / local:.2f}x", "", ""))
     summary.append((f"batch, Dask LocalCluster / local {cores} processes, time", f"{dask / local:.2f}x", "", ""))
 
 

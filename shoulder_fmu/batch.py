@@ -380,8 +380,8 @@ FORKSERVER_PRELOAD = ["__main__", "shoulder_fmu.batch", "pyarrow.parquet"]
 def _start_forkserver(context) -> None:
     """Start this process's forkserver (once) with FORKSERVER_PRELOAD imported in it.
 
-    The forkserver is a new ``python -c`` whose sys.path starts with the working directory (CPython 3.11-3.12 ignore
-    the parent's sys.path there: gh-117378). Run from a source checkout, ``shoulder_fmu`` then resolved to the
+    The forkserver is a new ``python -c`` whose sys.path starts with the working directory (CPython before the
+    gh-117378 fix, 3.11 among them, ignores the parent's sys.path there). Run from a source checkout, ``shoulder_fmu`` then resolved to the
     unbuilt sources, the preload failed silently and every worker imported the package on its first chunk: 2 s of
     each batch on a 2-core machine. PYTHONSAFEPATH=1 (while the forkserver starts) leaves the directory out."""
     from multiprocessing import forkserver
