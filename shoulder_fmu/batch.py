@@ -383,9 +383,10 @@ def _start_forkserver(context) -> None:
     """Start this process's forkserver (once) with FORKSERVER_PRELOAD imported in it.
 
     The forkserver is a new ``python -c`` whose sys.path starts with the working directory (CPython before the
-    gh-117378 fix, 3.11 among them, ignores the parent's sys.path there). Run from a source checkout, ``shoulder_fmu`` then resolved to the
-    unbuilt sources, the preload failed silently and every worker imported the package on its first chunk: 2 s of
-    each batch on a 2-core machine. PYTHONSAFEPATH=1 (while the forkserver starts) leaves the directory out."""
+    gh-117378 fix, 3.11 among them, ignores the parent's sys.path there). Run from a source checkout,
+    ``shoulder_fmu`` then resolved to the unbuilt sources, the preload failed silently and every worker imported
+    the package on its first chunk: 0.8-2 s of each batch on a 2-core machine. PYTHONSAFEPATH=1 (while the
+    forkserver starts) leaves the directory out."""
     from multiprocessing import forkserver
 
     context.set_forkserver_preload(FORKSERVER_PRELOAD)
@@ -733,7 +734,8 @@ def run_batch(tasks: Sequence[TaskSpec], subjects: Sequence[SubjectRun] | None, 
     return BatchResult(index, tables, output, time.perf_counter() - started, name)
 
 
-def _plan(p: _Prepared, runs: list[SubjectRun], rows: dict, output: pathlib.Path | None, bar: Progress) -> list[SubjectRun]:
+def _plan(p: _Prepared, runs: list[SubjectRun], rows: dict, output: pathlib.Path | None,
+          bar: Progress) -> list[SubjectRun]:
     """The index rows of one prepared task's runs. Runs that need no work (the task could not be read, or a
     finished result with the same key is there) are complete and counted on the bar; returns the others."""
     todo, failed, reused = [], 0, 0

@@ -28,8 +28,8 @@ from shoulder_fmu.errors import InputError
 from shoulder_fmu.model import Options
 from shoulder_fmu.subject import PERCENTILES, Subject
 
-#: Standard normal score of the 95th percentile, scipy.stats.norm.ppf(0.95) (a literal: importing scipy.stats, 0.6-1.5 s,
-#: would otherwise be paid by every CLI command, whose parser shows this module's defaults).
+#: Standard normal score of the 95th percentile, scipy.stats.norm.ppf(0.95), as a literal: importing scipy.stats
+#: (0.6-1.5 s) would otherwise be paid by every CLI command, whose parser shows this module's defaults.
 Z95 = 1.6448536269514722
 PERCENTILE_Z = {5: -Z95, 50: 0.0, 95: Z95}
 #: The core's supported subject range (docs/subject.md); samples outside are drawn again (practically never).
