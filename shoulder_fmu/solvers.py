@@ -134,8 +134,8 @@ def _solve_osqp(problem: Problem, max_qps: int = 60) -> Solution:
     (same constraints) is solved by OSQP warm-started from the previous QP with polishing (an exact
     active-set solution), and the step towards it is backtracked until the cubic decreases (Armijo). Stops
     when the objective's first-order change along the QP step, and its actual change, fall below TOLERANCE
-    (relative): the first is the SQP's estimate of the gap to the optimum. (The step itself is no test: a muscle whose
-    optimum is near zero, where the cubic has no curvature, approaches it only linearly.)"""
+    (relative): the first is the SQP's estimate of the gap to the optimum. (The step itself is no test: a
+    muscle whose optimum is near zero, where the cubic has no curvature, approaches it only linearly.)"""
     import osqp
     import scipy.sparse as sp
 
@@ -157,9 +157,9 @@ def _solve_osqp(problem: Problem, max_qps: int = 60) -> Solution:
     qp = osqp.OSQP()
     P, q = model(x)
     # ADMM only has to find the active set; polishing then solves the QP's KKT system on it exactly. Driving
-    # ADMM itself to 1e-10 takes it tens of thousands of iterations on the model's frames (PCSA spans 1e5 in
-    # the cost), so it runs to a loose tolerance, and to the tight one from the first QP whose solution did not
-    # polish or gave no descent (an imprecise active set).
+    # ADMM itself to 1e-10 takes it tens of thousands of iterations on the model's frames (their costs span
+    # five orders of magnitude), so it runs to a loose tolerance, and to the tight one from the first QP whose
+    # solution did not polish or gave no descent (an imprecise active set).
     qp.setup(sp.triu(P, format="csc"), q, constraints, lower, upper, verbose=False, eps_abs=ADMM_TOLERANCE,
              eps_rel=ADMM_TOLERANCE, polishing=True, warm_starting=True, max_iter=50000)
     feasible_start, tight = False, False
@@ -170,7 +170,8 @@ def _solve_osqp(problem: Problem, max_qps: int = 60) -> Solution:
             return _finish(problem, x * tau, "infeasible", k, result.info.status)
         polished = result.info.status_polish == 1
         if not polished and not tight:  # the same QP again, precisely
-            tight = _tighten(qp, result)
+            tight = True
+            _tighten(qp, result)
             continue
         if not polished and status not in (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE):
             return _finish(problem, x * tau, "numerical", k, result.info.status)
@@ -183,14 +184,16 @@ def _solve_osqp(problem: Problem, max_qps: int = 60) -> Solution:
             while f(x + alpha * step) > f(x) + 1e-4 * alpha * (gradient @ step) and alpha > MIN_STEP:
                 alpha *= 0.5
             if alpha <= MIN_STEP and not tight:  # no descent towards an imprecise QP solution: the QP again, precisely
-                tight = _tighten(qp, result)
+                tight = True
+                _tighten(qp, result)
                 continue
             if alpha <= MIN_STEP:  # nor towards a precise one: x is optimal to the precision OSQP resolves
                 converged = abs(gradient @ step) <= STALL_TOLERANCE * max(f(x), 1e-12)
                 return _finish(problem, x * tau, "converged" if converged else "numerical", k, "no descent left")
             previous = f(x)
             x = x + alpha * step
-            if abs(gradient @ step) <= TOLERANCE * max(f(x), 1e-12) and abs(previous - f(x)) <= TOLERANCE * max(f(x), 1e-12):
+            scale = TOLERANCE * max(f(x), 1e-12)
+            if abs(gradient @ step) <= scale and abs(previous - f(x)) <= scale:
                 return _finish(problem, x * tau, "converged", k)
         P, q = model(x)
         qp.update(Px=sp.triu(P, format="csc").data, q=q)
@@ -198,11 +201,10 @@ def _solve_osqp(problem: Problem, max_qps: int = 60) -> Solution:
     return _finish(problem, x * tau, "max_iter", max_qps, "QP limit reached")
 
 
-def _tighten(qp, result) -> bool:
+def _tighten(qp, result) -> None:
     """Switches OSQP to TOLERANCE, warm-started from ``result``."""
     qp.update_settings(eps_abs=TOLERANCE, eps_rel=TOLERANCE)
     qp.warm_start(x=result.x, y=result.y)
-    return True
 
 
 def _solve_cvxpy(problem: Problem) -> Solution:
