@@ -256,19 +256,22 @@ def findings(tables) -> list[Finding]:
         NAME, "Dynamics matter most in the launch and return phases and are minimal in the hold", "§3.1",
         f"mean |dynamic − static| shoulder moment, {moving}",
         "agrees" if min(ratios) > 10 else "differs"))
-    shares = [phases.loc[(f, "all"), "dynamic_share_pct"] for f in fractions]
-    out.append(Finding(
-        NAME, "The relative impact of dynamics is larger for lighter loads", "§3.1",
-        "dynamic share over the whole reach " + ", ".join(f"{f:.0%} load {s:.1f} %" for f, s in zip(fractions, shares)),
-        "agrees" if all(np.diff(shares) < 0) else "differs",
+    def lighter_loads(claim: str, column: str, why: str) -> Finding:
+        """Does the dynamic share over the whole reach (the phases' ``column``) fall as the load grows?"""
+        shares = [phases.loc[(f, "all"), column] for f in fractions]
+        return Finding(NAME, claim, "§3.1",
+                       "dynamic share over the whole reach " + ", ".join(f"{f:.0%} load {s:.1f} %"
+                                                                         for f, s in zip(fractions, shares)),
+                       "agrees" if all(np.diff(shares) < 0) else "differs", why)
+
+    out.append(lighter_loads(
+        "The relative impact of dynamics is larger for lighter loads", "dynamic_share_pct",
         "The inertial moment comes from the arm's own segments and barely changes with the load, while the static "
         "moment grows with it. The load enters as a force (its weight), as in the seed; a held mass's own inertia "
         "would add to the dynamic part in proportion to the load."))
-    with_mass = [phases.loc[(f, "all"), "dynamic_share_load_inertia_pct"] for f in fractions]
-    out.append(Finding(
-        NAME, "(sensitivity) The lighter-load finding with the held mass's own inertia at the hand", "§3.1",
-        "dynamic share over the whole reach " + ", ".join(f"{f:.0%} load {s:.1f} %" for f, s in zip(fractions, with_mass)),
-        "agrees" if all(np.diff(with_mass) < 0) else "differs",
+    out.append(lighter_loads(
+        "(sensitivity) The lighter-load finding with the held mass's own inertia at the hand",
+        "dynamic_share_load_inertia_pct",
         "The finding rests on the load entering as its weight only. A held mass accelerates with the hand, at the "
         "end of the arm's lever, where inertia weighs more against weight than it does for the arm's own segments "
         "(whose mass lies closer to the shoulder): counted, its inertia makes the dynamic share grow with the load."))
