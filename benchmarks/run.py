@@ -126,7 +126,6 @@ def batch_throughput(n_tasks: int, frames: int, repeats: int) -> tuple[dict[str,
 
     from shoulder_fmu.analysis import run_inputs
     from shoulder_fmu.batch import _prepare_task, run_batch
-    from shoulder_fmu.model import Options
 
     cores = os.cpu_count() or 1
     tasks, subjects = _batch_job(n_tasks, frames)
@@ -178,7 +177,6 @@ def batch_stages(n_tasks: int, frames: int, repeats: int = 3) -> dict[str, float
     the summary and the Parquet file's bytes), per result on the client (the atomic write with its two fsyncs)."""
     from shoulder_fmu import batch
     from shoulder_fmu.analysis import run_inputs
-    from shoulder_fmu.model import Options
 
     tasks, subjects = _batch_job(n_tasks, frames)
     stages: dict[str, list[float]] = {"prepare, per task (client)": [], "core, per run (worker)": [],

@@ -39,7 +39,7 @@ import shoulder_fmu
 from shoulder_fmu import _native as nat
 from shoulder_fmu.analysis import OUTPUT_COLUMNS, prepare_task, result_table, run_inputs
 from shoulder_fmu.errors import InputError
-from shoulder_fmu.model import Options
+from shoulder_fmu.model import STRENGTH_SCALE_RANGE, Options
 from shoulder_fmu.subject import PERCENTILES, SEXES, Subject
 from shoulder_fmu.task import TIME_COLUMN
 
@@ -203,7 +203,7 @@ def read_subjects_csv(path: str | pathlib.Path) -> list[SubjectRun]:
         if name:
             subject = dataclasses.replace(subject, name=name)
         scale = number("strength_scale") if str(row.get("strength_scale", "")).strip() else None
-        if scale is not None and not 1e-3 <= scale <= 10:
+        if scale is not None and not STRENGTH_SCALE_RANGE[0] <= scale <= STRENGTH_SCALE_RANGE[1]:
             raise InputError(f"{scale:g} is outside 0.001-10", source=str(path), line=line, field="strength_scale")
         runs.append(SubjectRun(subject_id(subject), subject, scale))
     return unique_runs(runs)
@@ -332,7 +332,7 @@ def run_chunk(source: str, times: np.ndarray, x: np.ndarray, options: Options, r
     outcomes, process = [], f"{socket.gethostname()}:{os.getpid()}"
     for i, run in enumerate(runs):
         start = time.perf_counter()
-        opts = options if run.strength_scale is None else dataclasses.replace(options, strength_scale=run.strength_scale)
+        opts = _run_options(options, run)
         outcome = {"subject": run.id, "status": "ok", "error": "", "summary": None, "process": process}
         try:
             out = run_inputs(x, run.subject, opts, source)
@@ -609,8 +609,13 @@ def read_results(output: str | pathlib.Path) -> pd.DataFrame:
     return table[["task", "subject"] + [c for c in table.columns if c not in ("task", "subject")]]
 
 
+def _run_options(options: Options, run: SubjectRun) -> Options:
+    """The options a run is computed with: the task's, with the subject's own strength scale if it has one."""
+    return options if run.strength_scale is None else dataclasses.replace(options, strength_scale=run.strength_scale)
+
+
 def _run_key(task_digest: str, run: SubjectRun, options: Options) -> str:
-    opts = options if run.strength_scale is None else dataclasses.replace(options, strength_scale=run.strength_scale)
+    opts = _run_options(options, run)
     s = run.subject
     text = json.dumps({"version": shoulder_fmu.__version__, "task": task_digest, "options": opts.__dict__,
                        "subject": [s.stature_m, s.mass_kg, s.sex]}, sort_keys=True)
@@ -749,10 +754,11 @@ def _plan(p: _Prepared, runs: list[SubjectRun], rows: dict, output: pathlib.Path
         key = _run_key(p.digest, run, p.options)
         row["_key"] = key
         if output is not None:
-            meta = read_finished(result_path(output, p.spec.id, run.id))
+            path = result_path(output, p.spec.id, run.id)
+            meta = read_finished(path)
             if meta is not None and meta.get("key") == key:
                 row.update(status="ok", reused=True, **meta["summary"])
-                row["result"] = str(result_path(output, p.spec.id, run.id).relative_to(output))
+                row["result"] = str(path.relative_to(output))
                 reused += 1
                 continue
         todo.append(run)
@@ -767,7 +773,7 @@ def _own_subject(p: _Prepared) -> SubjectRun:
 
 
 def _index_row(p: _Prepared, run: SubjectRun) -> dict:
-    scale = run.strength_scale if run.strength_scale is not None else p.options.strength_scale
+    scale = _run_options(p.options, run).strength_scale
     return {"task": p.spec.id, "subject": run.id, "status": None, "error": "",
             "task_path": str(p.spec.path) if p.spec.path is not None else "", "sex": run.subject.sex,
             "stature_m": run.subject.stature_m, "mass_kg": run.subject.mass_kg, "strength_scale": scale,

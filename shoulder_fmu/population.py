@@ -25,13 +25,12 @@ import pandas as pd
 
 from shoulder_fmu.batch import MARGIN_TOLERANCE, SubjectRun, TaskSpec, run_batch
 from shoulder_fmu.errors import InputError
-from shoulder_fmu.model import Options
+from shoulder_fmu.model import STRENGTH_SCALE_RANGE, Options
 from shoulder_fmu.subject import PERCENTILES, Subject
 
 #: Standard normal score of the 95th percentile, scipy.stats.norm.ppf(0.95), as a literal: importing scipy.stats
 #: (0.6-1.5 s) would otherwise be paid by every CLI command, whose parser shows this module's defaults.
 Z95 = 1.6448536269514722
-PERCENTILE_Z = {5: -Z95, 50: 0.0, 95: Z95}
 #: The core's supported subject range (docs/subject.md); samples outside are drawn again (practically never).
 STATURE_RANGE_M = (1.0, 2.5)
 MASS_RANGE_KG = (20.0, 300.0)
@@ -143,7 +142,8 @@ def _sample_sex(d: SexDistribution, n: int, rng: np.random.Generator) -> np.ndar
         mass = d.mass_shift_kg + np.exp(d.mass_mu + d.mass_sigma * z_mass)
         strength = d.strength_median * np.exp(d.strength_sigma * z[:, 2])
         ok = ((stature >= STATURE_RANGE_M[0]) & (stature <= STATURE_RANGE_M[1]) & (mass >= MASS_RANGE_KG[0])
-              & (mass <= MASS_RANGE_KG[1]) & (strength >= 1e-3) & (strength <= 10))
+              & (mass <= MASS_RANGE_KG[1]) & (strength >= STRENGTH_SCALE_RANGE[0])
+              & (strength <= STRENGTH_SCALE_RANGE[1]))
         out = np.vstack([out, np.column_stack([stature, mass, strength])[ok]])
     return out[:n]
 
