@@ -271,19 +271,19 @@ static int reduce(sm_ipm_work* w, int n, int m, const double* A, const double* b
         else if (absent(lo[j]) && absent(hi[j])) { w->kind[j] = SM_IPM_FREE; w->free_var[w->nf++] = j; }
         else { w->kind[j] = SM_IPM_BOUNDED; w->bounded[w->nb++] = j; }
     }
+    double scale = 0.0; /* of the row-equilibrated right-hand side, before the reduction */
     for (int i = 0; i < m; i++) {
         const double* a = A + (size_t)i * n;
         w->row_scale[i] = 1.0 / sqrt(dot(a, a, n));
         double r = b[i];
         for (int q = 0; q < nfixed; q++) r -= a[fixed[q]] * lo[fixed[q]];
-        w->rhs[i] = r * w->row_scale[i];
-        w->bbar[i] = w->rhs[i];
+        w->bbar[i] = r * w->row_scale[i];
+        scale = max2(scale, fabs(w->bbar[i]));
         for (int c = 0; c < w->nf; c++) w->Qf[c][i] = a[w->free_var[c]] * w->row_scale[i];
         for (int c = 0; c < w->nb; c++) w->Abar[i][c] = a[w->bounded[c]] * w->row_scale[i];
     }
     w->kf = eliminate_free_columns(w);
     w->r = orthonormalise_rows(w, m - w->kf);
-    const double scale = norm_inf(w->rhs, m);
     for (int i = w->r; i < m - w->kf; i++)
         if (fabs(w->bbar[i]) > CONSISTENCY_TOL * scale)
             return fail(info, SM_IPM_INFEASIBLE,
@@ -453,13 +453,13 @@ static measures residuals(sm_ipm_work* w) {
 static int factor_normal(sm_ipm_work* w) {
     const int r = w->r, nb = w->nb;
     double largest = 0.0;
-    for (int i = 0; i < r; i++) { /* (restrict: the loop vectorises) */
-        double* restrict row = w->scaled[i];
+    for (int i = 0; i < r; i++) {
+        double row[SM_IPM_N]; /* row i of Abar diag^-1 (restrict: the loop vectorises) */
+        double* restrict scaled = row;
         const double *restrict a = w->Abar[i], *restrict d = w->inv_diag;
-        for (int j = 0; j < nb; j++) row[j] = a[j] * d[j];
+        for (int j = 0; j < nb; j++) scaled[j] = a[j] * d[j];
+        for (int k = 0; k <= i; k++) w->normal[i][k] = dot(scaled, w->Abar[k], nb);
     }
-    for (int i = 0; i < r; i++)
-        for (int k = 0; k <= i; k++) w->normal[i][k] = dot(w->scaled[i], w->Abar[k], nb);
     for (int i = 0; i < r; i++) largest = max2(largest, w->normal[i][i]);
     for (int k = 0; k < r; k++) {
         double d = w->normal[k][k];
@@ -564,7 +564,7 @@ static void map_back(const sm_ipm_work* w, const double* A, const double* b, con
         x[w->bounded[j]] = w->tau * v;
     }
     if (w->kf == 0) return;
-    /* free variables: R x_free = (Q^T (rhs - A_bounded x_bounded))[0..kf), row-equilibrated */
+    /* free variables: R x_free = (Q^T (b - A_fixed x_fixed - A_bounded x_bounded))[0..kf), row-equilibrated */
     for (int i = 0; i < m; i++) t[i] = (b[i] - dot(A + (size_t)i * n, x, n)) * w->row_scale[i]; /* (x free = 0 here) */
     for (int k = 0; k < w->kf; k++) { /* the reduction's row swaps and reflections, in order */
         const int q = w->free_row[k];

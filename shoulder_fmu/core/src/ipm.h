@@ -23,7 +23,6 @@ struct sm_ipm_work {
     int bounded[SM_IPM_N];   /* reduced index -> caller index */
     int free_var[SM_IPM_N];  /* free variables in pivot order -> caller index */
     double row_scale[SM_IPM_M]; /* 1 / |row i of A| */
-    double rhs[SM_IPM_M];       /* (b - A_fixed x_fixed) * row_scale */
     double Qf[SM_IPM_N][SM_IPM_M]; /* free columns, then reflector k in Qf[k][k..m) (first kf) */
     double Rf[SM_IPM_M][SM_IPM_M]; /* the triangular factor of the free columns, kf x kf */
     double free_beta[SM_IPM_M];    /* reflector k is I - free_beta[k] v v^T (0: none) ... */
@@ -42,7 +41,6 @@ struct sm_ipm_work {
     double inv_diag[SM_IPM_N];             /* 1 / (Hessian + zl/sl + zu/su + regularisation) */
     double inv_sl[SM_IPM_N], inv_su[SM_IPM_N], inv_zl[SM_IPM_N], inv_zu[SM_IPM_N]; /* 1/s, 1/z; 0 without the bound */
     double normal[SM_IPM_M][SM_IPM_M];     /* Abar diag^-1 Abar^T and then its Cholesky factor */
-    double scaled[SM_IPM_M][SM_IPM_N];     /* Abar diag^-1 (rows) */
     double dx[SM_IPM_N], dy[SM_IPM_M], dzl[SM_IPM_N], dzu[SM_IPM_N];     /* combined direction */
     double ax[SM_IPM_N], ay[SM_IPM_M], azl[SM_IPM_N], azu[SM_IPM_N];     /* affine (predictor) direction */
     double comp_l[SM_IPM_N], comp_u[SM_IPM_N]; /* right-hand sides of the complementarity rows */
