@@ -10,16 +10,17 @@ import pandas as pd
 
 from shoulder_fmu import _native as nat
 from shoulder_fmu.errors import InputError
+from shoulder_fmu.solvers import BACKENDS
 from shoulder_fmu.subject import Subject
 
 SEGMENTS = ("upper_arm", "forearm", "hand")
 #: Solvers of the load-sharing problem: the core's interior-point method, and two Python references that solve
 #: the same assembled problem (shoulder_fmu.solvers).
-SOLVERS = ("native", "osqp", "cvxpy")
+SOLVERS = BACKENDS
 #: the strength scales the core accepts (model.c); batch subject files and population sampling keep within them
 STRENGTH_SCALE_RANGE = (1e-3, 10.0)
 #: Native solver status codes (sm_ipm_status) of the reference backends' status names.
-_STATUS_CODE = {"converged": 0, "max_iter": 1, "infeasible": 2, "numerical": 3}
+_STATUS_CODE = {name: code for code, name in nat.IPM_STATUS_NAMES.items()}
 
 
 @dataclasses.dataclass(frozen=True)
