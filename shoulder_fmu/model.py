@@ -19,8 +19,9 @@ SEGMENTS = ("upper_arm", "forearm", "hand")
 SOLVERS = BACKENDS
 #: the strength scales the core accepts (model.c); batch subject files and population sampling keep within them
 STRENGTH_SCALE_RANGE = (1e-3, 10.0)
-#: Native solver status codes (sm_ipm_status) of the reference backends' status names.
-_STATUS_CODE = {name: code for code, name in nat.IPM_STATUS_NAMES.items()}
+#: Native solver status codes (sm_ipm_status) of the reference backends' status names; Clarabel's "almost
+#: solved" (cvxpy's inaccurate) is, like the native max_iter, a last iterate short of the tolerance.
+_STATUS_CODE = {**{name: code for code, name in nat.IPM_STATUS_NAMES.items()}, "inaccurate": 1}
 
 
 @dataclasses.dataclass(frozen=True)

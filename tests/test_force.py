@@ -2,6 +2,8 @@
 reference backends on the same assembled problem, the stability cone, load and stability-multiplier trends,
 capacity, and left/right symmetry."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -90,6 +92,17 @@ def test_osqp_converges_through_a_forward_reach():
     reference = sf.analyze(task, SUBJECT, sf.Options(dynamics=False, solver="osqp"))
     assert (reference.solver_status == 0).all()
     np.testing.assert_allclose(reference.objective, native.objective, rtol=1e-6)
+
+
+def test_an_inaccurate_reference_solution_is_a_warning_status_not_a_crash(monkeypatch):
+    from shoulder_fmu import solvers
+
+    solve = solvers.solve
+    monkeypatch.setattr(solvers, "solve", lambda problem, backend: dataclasses.replace(solve(problem, backend),
+                                                                                       status="inaccurate"))
+    result = sf.analyze(postures().iloc[:2], SUBJECT, sf.Options(dynamics=False, solver="cvxpy"))
+    assert (result.solver_status == 1).all()
+    assert (result.equilibrium_residual_N < 1e-6).all()
 
 
 def reach(plane_deg, loads=(0, 20, 40)):
