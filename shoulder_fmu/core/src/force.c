@@ -60,7 +60,7 @@ static void stability_edge(const sm_model* m, const sm_data* d, int i, double S[
     for (int k = 0; k < 3; k++) S[k] = -G[3 * k] + ratio * (cos(a) * G[3 * k + 1] + sin(a) * G[3 * k + 2]);
 }
 
-void sm_assemble(const sm_model* m, sm_data* d, int relax_capacity) {
+void sm_assemble(const sm_model* m, sm_data* d) {
     const double inv_len = 1.0 / m->seg[SM_SEG_UPPER_ARM].length;
     memset(d->A, 0, sizeof d->A);
     memset(d->b, 0, sizeof d->b);
@@ -104,7 +104,7 @@ void sm_assemble(const sm_model* m, sm_data* d, int relax_capacity) {
     for (int i = 0; i < SM_NMUSCLE; i++) {
         const double pcsa_cm2 = m->muscle_pcsa[i] * 1e4;
         d->lo[SM_X_MUSCLE + i] = 0.0;
-        d->hi[SM_X_MUSCLE + i] = relax_capacity ? HUGE_VAL : m->muscle_max_force[i];
+        d->hi[SM_X_MUSCLE + i] = m->muscle_max_force[i];
         d->cost[SM_X_MUSCLE + i] = 1.0 / (pcsa_cm2 * pcsa_cm2 * pcsa_cm2);
     }
     for (int l = 0; l < SM_NLIGAMENT; l++) {
@@ -112,6 +112,10 @@ void sm_assemble(const sm_model* m, sm_data* d, int relax_capacity) {
         d->hi[SM_X_LIGAMENT + l] = m->opt.ligaments ? HUGE_VAL : 0.0;
     }
     for (int j = SM_X_SCAPULOTHORACIC; j < SM_NX; j++) d->lo[j] = 0.0;
+}
+
+void sm_relax_capacity(sm_data* d) {
+    for (int i = 0; i < SM_NMUSCLE; i++) d->hi[SM_X_MUSCLE + i] = HUGE_VAL;
 }
 
 /* Bounded problem first; when it has no solution the task exceeds the subject's capacity: solve again without the
@@ -123,14 +127,14 @@ void sm_solve_forces(const sm_model* m, sm_data* d) {
     settings.warm_start = d->have_solution ? 2 : 0;
     double x[SM_NX];
     memcpy(x, d->x, sizeof x);
-    sm_assemble(m, d, 0);
+    sm_assemble(m, d);
     int status = sm_ipm_solve(&d->ipm, &settings, SM_NX, SM_NEQ, d->A, d->b, d->cost, d->lo, d->hi, x, &d->ipm_info);
     int iterations = d->ipm_info.iterations;
     d->capacity_exceeded = 0;
     if (status == SM_IPM_INFEASIBLE || status == SM_IPM_MAX_ITER || status == SM_IPM_NUMERICAL) {
         memcpy(x, d->x, sizeof x);
         settings.warm_start = d->have_solution ? 1 : 0;
-        sm_assemble(m, d, 1);
+        sm_relax_capacity(d); /* A, b and the costs stay */
         status = sm_ipm_solve(&d->ipm, &settings, SM_NX, SM_NEQ, d->A, d->b, d->cost, d->lo, d->hi, x, &d->ipm_info);
         iterations += d->ipm_info.iterations;
         for (int i = 0; i < SM_NMUSCLE; i++)

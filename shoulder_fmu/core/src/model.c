@@ -207,7 +207,8 @@ sm_status sm_step(const sm_model* m, sm_data* d, const sm_input* in, double* out
 sm_status sm_frame_problem(const sm_model* m, sm_data* d, const sm_input* in, int relax_capacity, double* A,
                            double* b, double* cost, double* lo, double* hi) {
     if (prepare_frame(m, d, in) >= SM_DISCARD) return (sm_status)d->status;
-    sm_assemble(m, d, relax_capacity);
+    sm_assemble(m, d);
+    if (relax_capacity) sm_relax_capacity(d);
     memcpy(A, d->A, sizeof d->A);
     memcpy(b, d->b, sizeof d->b);
     memcpy(cost, d->cost, sizeof d->cost);

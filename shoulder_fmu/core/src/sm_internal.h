@@ -111,7 +111,8 @@ void sm_write_outputs(const sm_model* m, const sm_data* d, double* out);
 
 /* Force prediction pieces (force.c): the problem with or without the muscles' upper bounds, taking a solution
  * (from the native solver or a reference backend), the derived outputs, and u_i at model creation. */
-void sm_assemble(const sm_model* m, sm_data* d, int relax_capacity);
+void sm_assemble(const sm_model* m, sm_data* d);
+void sm_relax_capacity(sm_data* d); /* drops the muscles' upper bounds of the assembled problem */
 void sm_accept_solution(const sm_model* m, sm_data* d, const double* x, int solver_status, int iterations);
 void sm_force_outputs(const sm_model* m, const sm_data* d, double* out);
 void sm_scale_strength(sm_model* m);
