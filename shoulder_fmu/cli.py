@@ -337,6 +337,22 @@ def cmd_reproduce(args) -> int:
     return EXIT_OK
 
 
+def cmd_validate(args) -> int:
+    from shoulder_fmu import validation
+
+    repo = args.repo.resolve()
+    for folder in (validation.IK_FOLDER, validation.REFERENCE_FOLDER):
+        if not (repo / "data" / folder).is_dir():
+            raise InputError(f"folder not found: expected the measured trials and reference activations of the "
+                             f"repository's data/ ({validation.IK_FOLDER}, {validation.REFERENCE_FOLDER})",
+                             source=str(repo / "data" / folder))
+    done = validation.validate(repo, figures=not args.no_figures, log=lambda message: print(message, flush=True))
+    for name, group in done.targets.items():
+        print(f"targets, {name}: {sum(t.met for t in group)} of {len(group)} met")
+    print(f"wrote {done.document}" + (f" and {len(done.figures)} figures" if done.figures else ""))
+    return EXIT_OK
+
+
 def cmd_build_fmu(args) -> int:
     from shoulder_fmu.fmu import FMUBuildError, build_fmu
 
@@ -605,6 +621,18 @@ def build_parser() -> argparse.ArgumentParser:
                    help="run only this study (repeatable; default all four)")
     p.add_argument("--no-figures", action="store_true", help="tables and write-up only")
     p.set_defaults(func=cmd_reproduce)
+
+    p = sub.add_parser("validate", help="rerun the validation against measured motion and rewrite docs/validation.md",
+                       description="Run the model on the measured abduction, forward flexion and shrug trials of one "
+                       "subject (inverse kinematics of Belli et al. 2023 on the thoracoscapular model of Seth et al. "
+                       "2019, data/rmr_ik), with its shoulder rhythm and with the measured girdle, and compare it "
+                       "with the muscle activations the rapid muscle redundancy solver estimated for the same trials "
+                       "(data/rmr_activations) and with in-vivo GH forces (Bergmann et al. 2011). Rewrites the "
+                       "tables of docs/validation.md and its figures (about a minute).")
+    p.add_argument("--repo", type=pathlib.Path, default=pathlib.Path("."),
+                   help="the repository whose data/ is read and whose docs/ are written (default: the current folder)")
+    p.add_argument("--no-figures", action="store_true", help="tables only")
+    p.set_defaults(func=cmd_validate)
 
     p = sub.add_parser("example", help="the built-in example: the paper's load-holding task",
                        description="Analyse the load-holding task of Dickerson, Chaffin & Hughes (2007, section 2.5.1; 50th-percentile male, 0-100 N), build the "

@@ -175,7 +175,9 @@ class Model:
         self.muscles: dict[str, Muscle] = {}
         self.wraps: dict[str, WrapObject] = {}
         self.constraints: dict[str, tuple[str, np.ndarray, str, np.ndarray]] = {}
+        self.masses: dict[str, float] = {}  # kg
         for body in root.find("BodySet/objects"):
+            self.masses[body.get("name")] = float(body.findtext("mass"))
             for wrap_set in body.iter("WrapObjectSet"):
                 for w in wrap_set.find("objects"):
                     kind = {"WrapSphere": "sphere", "WrapCylinder": "cylinder", "WrapEllipsoid": "ellipsoid"}.get(w.tag)
