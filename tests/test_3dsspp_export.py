@@ -149,7 +149,8 @@ def test_the_thorax_follows_the_torso_line_as_3dsspp_does():
     p = lambda name: loc[[f"{name}_{a}_m" for a in "xyz"]].to_numpy(float)
     torso, hips = p("C7_T1") - p("L5_S1"), p("C7_T1") - p("hip_centre")
     from_vertical = lambda v: np.degrees(np.arccos(v[2] / np.linalg.norm(v)))
-    assert from_vertical(torso) == pytest.approx(48.1, abs=0.05) and from_vertical(hips) == pytest.approx(42.0, abs=0.05)
+    assert from_vertical(torso) == pytest.approx(48.1, abs=0.05)
+    assert from_vertical(hips) == pytest.approx(42.0, abs=0.05)
     # written here: the ISB-like thorax of the torso line and the shoulders, the humerus from the joint locations
     y = torso / np.linalg.norm(torso)
     z = p("right_shoulder") - p("left_shoulder")
@@ -162,7 +163,8 @@ def test_the_thorax_follows_the_torso_line_as_3dsspp_does():
     plane = np.degrees(np.arctan2(np.dot(arm, x), np.dot(arm, z)))
     task = read.task.iloc[0]
     assert task.trunk_flexion_deg == pytest.approx(48.1, abs=0.05)
-    assert task.shoulder_elevation_deg == pytest.approx(elevation, abs=0.05) and elevation == pytest.approx(76.6, abs=0.1)
+    assert task.shoulder_elevation_deg == pytest.approx(elevation, abs=0.05)
+    assert elevation == pytest.approx(76.6, abs=0.1)
     assert task.shoulder_plane_of_elevation_deg == pytest.approx(plane, abs=0.1)
     assert not any("thorax is taken along the trunk angle" in n for n in read.notes)
     # the same joint locations as a batch file's LOC record give the same posture (the joint-location path)
@@ -181,7 +183,8 @@ def test_the_thorax_follows_the_torso_line_as_3dsspp_does():
         loc_task = read_batch(batch).task.iloc[0]
     finally:
         batch.unlink()
-    for column in ("trunk_flexion_deg", "shoulder_elevation_deg", "shoulder_plane_of_elevation_deg", "elbow_flexion_deg"):
+    for column in ("trunk_flexion_deg", "shoulder_elevation_deg", "shoulder_plane_of_elevation_deg",
+                   "elbow_flexion_deg"):
         assert loc_task[column] == pytest.approx(task[column], abs=0.1), column
 
 

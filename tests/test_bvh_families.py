@@ -33,7 +33,8 @@ def angle_error(a, b) -> np.ndarray:
 
 def expected(name: str, side: str) -> pd.DataFrame:
     truth = pd.read_csv(FIXTURES / f"{name}.truth.csv")
-    return truth[[("left_" + c if side == "left" and c not in ANGLES[:3] else c) for c in ANGLES]].set_axis(ANGLES, axis=1)
+    columns = [("left_" + c if side == "left" and c not in ANGLES[:3] else c) for c in ANGLES]
+    return truth[columns].set_axis(ANGLES, axis=1)
 
 
 @pytest.mark.parametrize("side", ["right", "left"])
@@ -54,7 +55,8 @@ def test_the_rest_pose_comes_from_the_offsets():
     vertical then gave about 6 deg of elevation error. Told the old assumption, the same file shows that error."""
     name = "mocap_bank_arms_down_yup"
     good = read_bvh_task(FIXTURES / f"{name}.bvh")
-    assert angle_error(good.task[["shoulder_elevation_deg"]], expected(name, "right")[["shoulder_elevation_deg"]]) < 1e-4
+    elevation = ["shoulder_elevation_deg"]
+    assert angle_error(good.task[elevation], expected(name, "right")[elevation]) < 1e-4
     mapping = FIXTURES.parent / "_hanging_rest.toml"
     mapping.write_text("[bvh.rest_posture]\nshoulder_elevation_deg = 0.0\n")
     try:
@@ -87,7 +89,8 @@ def test_a_mapping_still_names_the_joints(tmp_path):
 
 
 def test_an_unknown_skeleton_names_what_it_has(tmp_path):
-    text = (FIXTURES / "rokoko_tpose_yup.bvh").read_text().replace("RightArm", "RArmUpper").replace("LeftArm", "LArmUpper")
+    text = (FIXTURES / "rokoko_tpose_yup.bvh").read_text()
+    text = text.replace("RightArm", "RArmUpper").replace("LeftArm", "LArmUpper")
     (tmp_path / "odd.bvh").write_text(text)
     with pytest.raises(sf.InputError, match=r"field bvh.right_upper_arm: no joint for the right upper arm \(the "
                                             r"skeleton looks like Rokoko; the file has Hips, Spine1, .*RArmUpper.*\): "

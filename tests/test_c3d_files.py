@@ -58,7 +58,8 @@ BAD = {
     "data inside the parameters": (dict(changes={16: b"\x01\x00"}), "the data section starts at block 1"),
     "empty POINT:RATE": (dict(changes={1550: b"\x01"}), r"cannot be read as C3D \(OSError: The format is not standard"),
     # one byte (POINT:UNITS's number of dimensions 1 -> 0) that makes ezc3d 1.7 crash its process
-    "a segmentation fault in ezc3d": (dict(changes={1537: b"\x00"}), r"the C3D library stopped on this file \(SIGSEGV\)"),
+    "a segmentation fault in ezc3d": (dict(changes={1537: b"\x00"}),
+                                      r"the C3D library stopped on this file \(SIGSEGV\)"),
     # one of the reported IndexErrors: the POINT group's name damaged ('PO\\0NT'), so ezc3d finds no POINT:LABELS
     "no POINT group": (dict(changes={518: b"\x00"}), r"field POINT:LABELS: no marker labels"),
     "record chain backwards": (dict(changes={533: b"\x80"}), "points to the next one"),

@@ -7,12 +7,11 @@ import pandas as pd
 import pytest
 
 import shoulder_fmu as sf
-from shoulder_fmu import kinematics as kin
 from shoulder_fmu.formats import read_task_any
 from shoulder_fmu.formats.c3d import read_c3d, write_c3d
 from shoulder_fmu.formats.markers import REED_GH_ANGLE_DEG, REED_GH_RATIO, Markers, markers_to_task
 from shoulder_fmu.formats.trc import read_trc, write_trc
-from support import DATA
+from support import DATA, posed_frames, thorax_landmarks
 
 TRIAL = DATA / "motion" / "pyomeca_box_handling" / "markers.trc"
 # the pyomeca lab: the worker faces -x, +z is up (so +y is the worker's right)
@@ -53,19 +52,9 @@ def posture_markers(rows, side):
     names = ["STER", "T1", "XIPH", "T10", "ACRO_tip", "EPICl", "EPICm", "STYLr", "STYLu", "INDEX", "LASTC"]
     out = np.zeros((len(rows), len(names), 3))
     for i, r in enumerate(rows):
-        rad = {k: np.radians(v) for k, v in r.items()}
-        bend, axial = rad["trunk_lateral_bend_deg"], rad["trunk_axial_rotation_deg"]
-        if side == "left":
-            bend, axial = -bend, -axial
-        f = kin.posture_frames((rad["trunk_flexion_deg"], bend, axial),
-                               (rad["shoulder_plane_of_elevation_deg"], rad["shoulder_elevation_deg"],
-                                rad["shoulder_axial_rotation_deg"]), rad["elbow_flexion_deg"],
-                               rad["forearm_pronation_deg"], (rad["wrist_flexion_deg"], rad["wrist_deviation_deg"]))
+        f = posed_frames(r, side)
         T, H, F, Hd = (f[k] for k in ("thorax", "humerus", "forearm", "hand"))
-        ij = np.array([0.0, 0.0, 1.4])
-        c7 = ij - 0.15 * T[:, 0] + 0.02 * T[:, 1]
-        px, t8 = ij - 0.18 * T[:, 1], c7 - 0.18 * T[:, 1]
-        gh = ij + T @ [-0.03, -0.04, 0.17]
+        ij, c7, px, t8, gh = thorax_landmarks(T).values()
         forward = (ij - c7) / np.linalg.norm(ij - c7)
         up = T[:, 1] - np.dot(T[:, 1], forward) * forward
         up /= np.linalg.norm(up)

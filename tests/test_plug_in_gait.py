@@ -12,12 +12,11 @@ import pytest
 from scipy.optimize import least_squares
 
 import shoulder_fmu as sf
-from shoulder_fmu import kinematics as kin
 from shoulder_fmu.errors import InputWarning
 from shoulder_fmu.formats import read_task_any
 from shoulder_fmu.formats.c3d import read_c3d
 from shoulder_fmu.formats.markers import Markers, markers_to_task, select_subject
-from support import DATA
+from support import DATA, posed_frames, thorax_landmarks
 
 TENNIS = DATA / "motion" / "kineticstoolkit_tennis_2players" / "kinematics_tennis_serve_2players.c3d"
 NO_HAND = "[markers]\nhand = false\n"
@@ -34,23 +33,17 @@ def pig_markers(rows, offset_mm=None, prefix="", elbow_width_mm=70.0, diameter_m
     names = ["CLAV", "STRN", "C7", "T10", "RBAK", "RSHO", "RUPA", "RELB", "RFRM", "RWRA", "RWRB", "RFIN"]
     out = np.zeros((len(rows), len(names), 3))
     for i, r in enumerate(rows):
-        rad = {k: np.radians(r[k]) for k in POSTURE}
-        f = kin.posture_frames((rad["trunk_flexion_deg"], rad["trunk_lateral_bend_deg"], rad["trunk_axial_rotation_deg"]),
-                               (rad["shoulder_plane_of_elevation_deg"], rad["shoulder_elevation_deg"],
-                                rad["shoulder_axial_rotation_deg"]), rad["elbow_flexion_deg"],
-                               rad["forearm_pronation_deg"], (rad["wrist_flexion_deg"], rad["wrist_deviation_deg"]))
+        f = posed_frames(r)
         T, H, F, Hd = (f[k] for k in ("thorax", "humerus", "forearm", "hand"))
-        ij = np.array([0.0, 0.0, 1.4])
-        c7 = ij - 0.15 * T[:, 0] + 0.02 * T[:, 1]
-        strn, t10 = ij - 0.18 * T[:, 1], c7 - 0.18 * T[:, 1]
-        gh = ij + T @ [-0.03, -0.04, 0.17]
+        ij, c7, strn, t10, gh = thorax_landmarks(T).values()
         if offset_mm is not None:
             sho = gh + (offset_mm + diameter_mm / 2) / 1000 * T[:, 1]
         else:  # Reed et al. (1999), written out here: the acromion 0.42 x depth from GH at -67 deg, reversed
             forward = (ij - c7) / np.linalg.norm(ij - c7)
             up = T[:, 1] - np.dot(T[:, 1], forward) * forward
             up /= np.linalg.norm(up)
-            sho = gh - 0.42 * np.linalg.norm(ij - c7) * (np.cos(np.radians(-67)) * forward + np.sin(np.radians(-67)) * up)
+            a = np.radians(-67.0)
+            sho = gh - 0.42 * np.linalg.norm(ij - c7) * (np.cos(a) * forward + np.sin(a) * up)
         elbow = gh - 0.30 * H[:, 1]
         wrist = elbow - 0.26 * F[:, 1]
         elb = elbow + (elbow_width_mm + diameter_mm) / 2000 * H[:, 2]  # the flexion axis is the humerus z axis
@@ -126,7 +119,8 @@ def test_other_names_through_the_mapping(tmp_path):
         markers_to_task(odd)
     for text, message in [('[markers]\nXX = "a"\n', "field markers.XX: unknown marker role or measurement"),
                           ("[markers]\nelbow_width_mm = -3\n", "field markers.elbow_width_mm: expected a length in mm"),
-                          ("[markers]\nAC = { middle = 'x' }\n", r"field markers.AC: \['middle'\]: expected right and left"),
+                          ("[markers]\nAC = { middle = 'x' }\n",
+                           r"field markers.AC: \['middle'\]: expected right and left"),
                           ("[markers]\nhand = true\n", "field markers.hand: expected false")]:
         mapping.write_text(text)
         with pytest.raises(sf.InputError, match=message):
@@ -158,7 +152,8 @@ def independent_angles(markers: Markers, who: str, side: str, frames: np.ndarray
         def conditions(j):
             e = elb[k] - j
             return [np.linalg.norm(e) - d, np.dot(e, gh[k] - j) / 0.3, np.dot(e, wrist[k] - j) / 0.3]
-        start = elb[k] + d * np.cross(gh[k] - elb[k], wrist[k] - elb[k]) / np.linalg.norm(np.cross(gh[k] - elb[k], wrist[k] - elb[k]))
+        normal = np.cross(gh[k] - elb[k], wrist[k] - elb[k])
+        start = elb[k] + d * normal / np.linalg.norm(normal)
         solutions = [least_squares(conditions, x0, xtol=1e-14, ftol=1e-14).x for x0 in (start, 2 * elb[k] - start)]
         # the two roots mirror each other through the plane of ELB, GH and W; the elbow flexes the forearm forward
         # of the upper arm: a = (ELB - J) / d lateral, (GH - J) x (W - J) medial for a right arm (lateral, left)
@@ -208,7 +203,8 @@ def test_the_tennis_serve_agrees_with_an_independent_computation(tennis_markers,
     frames = np.setdiff1d(np.arange(0, 599, 5), marker_error_frames(tennis_markers, who, side))
     assert len(frames) > 100
     for column, expected in independent_angles(tennis_markers, who, side, frames).items():
-        np.testing.assert_allclose(task[column].to_numpy()[frames], expected, atol=1e-6, err_msg=f"{who} {side} {column}")
+        np.testing.assert_allclose(task[column].to_numpy()[frames], expected, atol=1e-6,
+                                   err_msg=f"{who} {side} {column}")
     # a serve: the arm goes overhead, but not to the 163 deg that STRN taken for IJ gave
     assert 100 < task.shoulder_elevation_deg.max() < 140
     assert task.elbow_flexion_deg.max() > 100 and task.elbow_flexion_deg.min() < 25

@@ -36,7 +36,8 @@ def loaded_task() -> pd.DataFrame:
     ("scapula_tilt", "scapula_tilt_deg"),
 ])
 def test_a_misspelt_column_is_an_error_naming_it_and_the_column_meant(tmp_path, typo, meant):
-    task = loaded_task().rename(columns={meant: typo}) if meant in loaded_task() else loaded_task().assign(**{typo: 1.0})
+    task = loaded_task()
+    task = task.rename(columns={meant: typo}) if meant in task else task.assign(**{typo: 1.0})
     path = tmp_path / "task.csv"
     task.to_csv(path, index=False)
     out = run("analyze", path, "-o", tmp_path / "r.csv")
@@ -48,7 +49,8 @@ def test_a_misspelt_column_is_an_error_naming_it_and_the_column_meant(tmp_path, 
 
 
 def test_an_unrelated_column_lists_the_task_columns():
-    with pytest.raises(sf.InputError, match=r"field operator: unknown column: expected one of time_s, trunk_flexion_deg, "):
+    with pytest.raises(sf.InputError,
+                       match=r"field operator: unknown column: expected one of time_s, trunk_flexion_deg, "):
         validate_task(loaded_task().assign(operator=1.0))
 
 
@@ -57,7 +59,8 @@ def test_extra_columns_allowed_on_purpose_are_left_out_with_a_warning(tmp_path):
     loaded_task().assign(operator=7.0, hand_force_Z_N=-99.0).to_csv(path, index=False)
     out = run("analyze", path, "-o", tmp_path / "extra.csv", "--static", "--ignore-extra-columns")
     assert out.returncode == 0, out.stderr
-    assert f"shoulder-fmu: warning: {path}: column(s) operator, hand_force_Z_N are not task columns: left out" in out.stderr
+    warning = f"shoulder-fmu: warning: {path}: column(s) operator, hand_force_Z_N are not task columns: left out"
+    assert warning in out.stderr
     loaded_task().to_csv(tmp_path / "plain.csv", index=False)
     assert run("analyze", tmp_path / "plain.csv", "-o", tmp_path / "plain_r.csv", "--static").returncode == 0
     pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "extra.csv"), pd.read_csv(tmp_path / "plain_r.csv"))
@@ -122,7 +125,8 @@ def test_duplicate_columns_in_storage_and_process_simulate_tables(tmp_path):
     mot = tmp_path / "twice.mot"
     mot.write_text("twice\nnRows=1\nnColumns=3\ninDegrees=yes\nendheader\n"
                    "time\tshoulder_elevation_deg\tshoulder_elevation_deg\n0\t10\t80\n")
-    with pytest.raises(sf.InputError, match="twice.mot, line 6, field shoulder_elevation_deg: the column is given twice"):
+    with pytest.raises(sf.InputError,
+                       match="twice.mot, line 6, field shoulder_elevation_deg: the column is given twice"):
         read_task_any(mot)
     ps = tmp_path / "twice_ps.csv"
     ps.write_text("time_s,right_elbow_rx_rad,right_elbow_rx_rad\n0,0.1,0.2\n")

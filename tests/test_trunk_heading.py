@@ -101,8 +101,8 @@ def test_the_whole_range_is_computed_and_doubtful_postures_warn():
         messages = [str(w.message) for w in caught if issubclass(w.category, InputWarning)]
         assert bool(messages) == flagged, (trunk, messages)
         assert result.frame_status.iloc[0] < 2 and result.equilibrium_residual_N.iloc[0] < 1e-6
-    with pytest.warns(InputWarning, match=r"task row 1: trunk flexion 0.0 deg, lateral bend -60.5 deg about the "
-                                          r"body's own axes \(1 of 2 frames beyond flexion -30 to 90 deg or bend \+-45"):
+    with pytest.warns(InputWarning, match=r"task row 1: trunk flexion 0.0 deg, lateral bend -60.5 deg about the body's"
+                                          r" own axes \(1 of 2 frames beyond flexion -30 to 90 deg or bend \+-45"):
         validate_task(make_task(2, trunk_lateral_bend_deg=[0, -60.5], shoulder_elevation_deg=40))
 
 

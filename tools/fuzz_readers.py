@@ -4,9 +4,9 @@ Each mutant is a seed file changed 1-4 times (bits flipped, bytes set to 0/0xff/
 set to extreme counts, ranges deleted, duplicated or filled with random bytes, the file cut; in text, numbers
 replaced by 1e308, -1, nan, ... and lines deleted, doubled or swapped; tokens of the formats inserted), then read
 with the format's reader and with the dispatcher detecting the format (read_task_any; C3D only once, each read runs
-a child process). A read must end, within TIMEOUT_S, in a task or in an InputError with a one-line message. Everything else is counted: other exceptions (with their type and
-place), reads that take longer (hangs), worker processes that die (crashes, memory exhaustion under the worker's
-4 GiB address-space limit). Mutant i of a format is the same for the same --seed on any machine.
+a child process). A read must end, within TIMEOUT_S, in a task or in an InputError with a one-line message.
+Everything else is counted: other exceptions (with their type and place), reads that take longer (hangs), worker
+processes that die (crashes, memory exhaustion under the worker's 4 GiB address-space limit). Mutant i of a format is the same for the same --seed on any machine.
 
     .venv/bin/python tools/fuzz_readers.py --mutants 10000 --jobs 2          # all formats, figures for the docs
     .venv/bin/python tools/fuzz_readers.py --mutants 200 --formats c3d,bvh   # a quick look
@@ -244,7 +244,8 @@ def run(formats: list[str], mutants: int, seed: int, jobs: int = 1, timeout_s: f
         summary[f] = {"mutants": len(outcomes), "tasks": counts["task"], "input_errors": counts["input_error"],
                       "other_exceptions": counts["other_exception"], "hangs": counts["hang"],
                       "crashes": counts["crash"], "slowest_s": max((o.seconds for o in outcomes), default=0.0),
-                      "examples": [f"mutant {o.index}: {o.kind} {o.detail}" for o in sorted(bad, key=lambda o: o.index)[:5]]}
+                      "examples": [f"mutant {o.index}: {o.kind} {o.detail}"
+                                   for o in sorted(bad, key=lambda o: o.index)[:5]]}
     return summary
 
 
@@ -254,7 +255,8 @@ def main(argv=None) -> int:
     parser.add_argument("--seed", type=int, default=13, help="random seed (default 13)")
     parser.add_argument("--formats", default=",".join(_seed_files()), help="comma-separated formats (default all)")
     parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
-    parser.add_argument("--timeout", type=float, default=TIMEOUT_S, help=f"seconds a read may take (default {TIMEOUT_S})")
+    parser.add_argument("--timeout", type=float, default=TIMEOUT_S,
+                        help=f"seconds a read may take (default {TIMEOUT_S})")
     args = parser.parse_args(argv)
     formats = [f.strip() for f in args.formats.split(",") if f.strip()]
     seeds = _seed_files()

@@ -412,7 +412,8 @@ def write_bvh_task(task: pd.DataFrame, path: str | pathlib.Path, subject, mappin
                   f"{pad}  CHANNELS {len(channels)} " + " ".join(channels)]
         depth += 1
     pad = "  " * depth
-    lines += [f"{pad}End Site", f"{pad}{{", f"{pad}  OFFSET " + " ".join(f"{v:.6f}" for v in to_bvh(end_site)), f"{pad}}}"]
+    lines += [f"{pad}End Site", f"{pad}{{", f"{pad}  OFFSET " + " ".join(f"{v:.6f}" for v in to_bvh(end_site)),
+              f"{pad}}}"]
     lines += ["  " * d + "}" for d in range(depth - 1, -1, -1)]
     dt = float(np.median(np.diff(task.time_s))) if len(task) > 1 else 1.0
     lines += ["MOTION", f"Frames: {len(task)}", f"Frame Time: {dt:.6f}"]

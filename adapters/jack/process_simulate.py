@@ -46,9 +46,11 @@ def read_joint_angle_table(path: str | pathlib.Path, ignore_extra_columns: bool 
     check_unique_columns(names, source, header_line)
     if TIME_COLUMN not in names:
         raise InputError(f"no {TIME_COLUMN} column", source=source, line=header_line)
-    extra = [n for n in names if not (n == TIME_COLUMN or n in INPUT_COLUMNS or _ANGLE.match(n) or _TRANSLATION.match(n))]
+    extra = [n for n in names
+             if not (n == TIME_COLUMN or n in INPUT_COLUMNS or _ANGLE.match(n) or _TRANSLATION.match(n))]
     if extra and not ignore_extra_columns:
-        expected = "time_s, <joint>_<rx|ry|rz>_rad angles, <joint>_<tx|ty|tz>_mm translations or the task's load columns"
+        expected = ("time_s, <joint>_<rx|ry|rz>_rad angles, <joint>_<tx|ty|tz>_mm translations or the task's load "
+                    "columns")
         raise InputError(f"{unknown_column_message(extra[0], [TIME_COLUMN, *INPUT_COLUMNS], expected)} "
                          f"({IGNORE_EXTRA_HINT})", source=source, line=header_line, field=extra[0])
     if extra:

@@ -10,8 +10,8 @@ damaged file declares wrong ones. Reading is therefore in two steps:
    naming the byte or record; so the library below is never asked to allocate more than the file can hold.
 2. ezc3d (imported only in the child) reads the file in a child process (``c3d_child.py``) with an
    address-space limit (1 GiB + 48 x the file size, at most half the machine's memory) and a CPU-time limit
-   (2 s + 2 s per MB; a normal read takes 0.2 s of it for 1 MB), so that whatever the library still does with a damaged file (a crash, a loop, a large
-   allocation) ends the child, not the caller: it becomes an InputError too.
+   (2 s + 2 s per MB; a normal read takes 0.2 s of it for 1 MB), so that whatever the library still does with a
+   damaged file (a crash, a loop, a large allocation) ends the child, not the caller: it becomes an InputError too.
 The C3D layout is that of the C3D file format user guide (c3d.org): 512-byte blocks, the header block's
 16-bit words, the parameter section's group and parameter records.
 """
@@ -234,11 +234,13 @@ def read_c3d(path: str | pathlib.Path) -> Markers:
         raise InputError(f"POINT:UNITS {units!r}: expected mm, cm or m", source=source, field="POINT:UNITS")
     points = got["points"]  # (4, markers, frames)
     if not names:
-        raise InputError("no marker labels (POINT:LABELS): expected a marker trial", source=source, field="POINT:LABELS")
+        raise InputError("no marker labels (POINT:LABELS): expected a marker trial", source=source,
+                         field="POINT:LABELS")
     if points.ndim != 3 or points.shape[1] != len(names) or points.shape[2] == 0:
         raise InputError(f"{points.shape[1] if points.ndim == 3 else 0} point trajectories of "
                          f"{points.shape[-1] if points.ndim == 3 else 0} frames for {len(names)} labels: expected a "
-                         f"trajectory per label ({layout.points} points, {layout.frames} frames declared)", source=source)
+                         f"trajectory per label ({layout.points} points, {layout.frames} frames declared)",
+                         source=source)
     if not 0 < rate < 1e6:
         raise InputError(f"frame rate {rate:g} Hz: expected a positive POINT:RATE", source=source, field="POINT:RATE")
     xyz = np.transpose(points[:3], (2, 1, 0)) * UNITS[units]

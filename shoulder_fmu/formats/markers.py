@@ -271,8 +271,8 @@ def markers_to_task(markers: Markers, side: str | None = None, up_axis: str = "+
     frames = [c[k] for k in ("thorax", "humerus", "forearm", "hand") if k in c]
     degenerate = np.flatnonzero(~np.all([np.isfinite(f).all(axis=(1, 2)) for f in frames], axis=0))
     if len(degenerate):  # markers that coincide or lie on one line leave a segment without axes
-        raise InputError(f"{len(degenerate)} frames (first at {markers.time[degenerate[0]]:g} s) where the markers of a "
-                         "segment coincide or lie on one line: its axes are not defined", source=markers.source)
+        raise InputError(f"{len(degenerate)} frames (first at {markers.time[degenerate[0]]:g} s) where the markers "
+                         "of a segment coincide or lie on one line: its axes are not defined", source=markers.source)
     rows, plane_hint = [], 0.0
     trunk = np.column_stack(trunk_angles_from_matrix(c["thorax"]))
     for i, t in enumerate(markers.time):
@@ -329,7 +329,8 @@ def _filled(need: dict, time: np.ndarray, labels: dict, source: str) -> tuple[di
         found = False
         for a, b in RIGID_PAIRS:
             if a in out and b in out:
-                length = np.linalg.norm(_interpolated(out[a], bad[a], time) - _interpolated(out[b], bad[b], time), axis=1)
+                apart = _interpolated(out[a], bad[a], time) - _interpolated(out[b], bad[b], time)
+                length = np.linalg.norm(apart, axis=1)
                 median = float(np.median(length))
                 wrong = np.abs(length / median - 1) > LENGTH_TOLERANCE
                 new = wrong & ~(bad[a] & bad[b])
@@ -344,9 +345,9 @@ def _filled(need: dict, time: np.ndarray, labels: dict, source: str) -> tuple[di
         runs = _runs(mask)
         start, stop = max(runs, key=lambda r: time[r[1] - 1] - time[r[0]])
         if time[stop - 1] - time[start] > MAX_FILL_S or mask.all():
-            raise InputError(f"marker {labels[role]} has a gap or marker error from {time[start]:g} to {time[stop - 1]:g}"
-                             f" s, longer than {MAX_FILL_S:g} s: fill it before converting", source=source,
-                             field=labels[role])
+            raise InputError(f"marker {labels[role]} has a gap or marker error from {time[start]:g} to "
+                             f"{time[stop - 1]:g} s, longer than {MAX_FILL_S:g} s: fill it before converting",
+                             source=source, field=labels[role])
         out[role] = _interpolated(out[role], mask, time)
         notes.append(f"marker {labels[role]}: {int(mask.sum())} frames (gaps or off its segment's length by more "
                      f"than {LENGTH_TOLERANCE:.0%}, from {time[runs[0][0]]:g} s) filled by linear interpolation")
