@@ -130,7 +130,7 @@ def batch_throughput(n_tasks: int, frames: int, repeats: int) -> tuple[dict[str,
 
     cores = os.cpu_count() or 1
     tasks, subjects = _batch_job(n_tasks, frames)
-    prepared = [_prepare_task(t, Options()) for t in tasks]
+    prepared = [p for t in tasks for p in _prepare_task(t, Options())]  # a task file may hold several tasks
     ways = {
         "native core alone, 1 process": None,  # what the batch computes, without it: run_inputs for every run
         "local, 1 process": {"workers": 1},
@@ -187,7 +187,7 @@ def batch_stages(n_tasks: int, frames: int, repeats: int = 3) -> dict[str, float
     with tempfile.TemporaryDirectory() as scratch:
         for r in range(repeats):
             start = time.perf_counter()
-            prepared = [batch._prepare_task(t, Options()) for t in tasks]
+            prepared = [p for t in tasks for p in batch._prepare_task(t, Options())]
             stages[names[0]].append((time.perf_counter() - start) / len(tasks))
             core = encode = write = 0.0
             for p in prepared:
