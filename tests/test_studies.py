@@ -158,6 +158,15 @@ def test_reach_dynamics_matter_in_launch_and_return_not_in_the_hold(out):
         assert abs(d - s) < 0.01 * abs(s)
 
 
+def test_reach_hold_is_carried_by_the_flexors_prime_mover(out):
+    # holding the arm forward, the anterior deltoid (the prime mover of shoulder flexion) works at every load and
+    # more with more load; before the muscle paths followed their source models it was silent (~1e-10 N)
+    rs = table(out, "reaches")
+    hold = rs[rs["phase"] == "hold"].groupby("load_fraction")["activation_anterior_deltoid"].mean()
+    assert (hold >= 0.05).all()
+    assert hold.is_monotonic_increasing and hold.iloc[-1] > hold.iloc[0]
+
+
 def test_reach_inertial_moment_is_the_arm_inertia_times_its_acceleration(out):
     rs = table(out, "reaches")
     difference = {f: rows[MOMENT].to_numpy() - rows[STATIC].to_numpy() for f, rows in rs.groupby("load_fraction")}

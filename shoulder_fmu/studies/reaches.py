@@ -112,7 +112,9 @@ def run(subject_code: str = SUBJECT, fractions=LOAD_FRACTIONS, rate_hz: float = 
         task = reach_task(load, rate_hz)
         options = Options(dynamics=True, filter_cutoff_hz=None)
         result = analyze(task.drop(columns="phase"), subject, options, source=f"reach {fraction:.0%}")
-        keep = ["time_s", *MOMENT_COLUMNS, *STATIC_MOMENT_COLUMNS, "gh_force_N", "capacity_exceeded"]
+        # the anterior deltoid: the prime mover of flexion, which must work while the arm is held forward
+        keep = ["time_s", *MOMENT_COLUMNS, *STATIC_MOMENT_COLUMNS, "gh_force_N", "capacity_exceeded",
+                "activation_anterior_deltoid"]
         frame = result[keep].copy()
         # sensitivity: the held mass's own inertia at the hand, -m a_grip (a_grip by the seed's eq. 2)
         with_inertia = analyze(with_load_inertia(task.drop(columns="phase"), result, load), subject, options,
