@@ -20,53 +20,7 @@ lib = ctypes.CDLL(str(_LIB_PATH))
 OK, WARNING, DISCARD, ERROR = 0, 1, 2, 3
 STATUS_NAMES = {OK: "ok", WARNING: "warning", DISCARD: "discard", ERROR: "error"}
 
-# Quantities (sm_quantity): index -> (SI unit, table suffix, factor from SI to the table unit).
-QUANTITIES = {
-    0: ("1", "", 1.0),
-    1: ("rad", "_deg", 180.0 / np.pi),
-    2: ("N", "_N", 1.0),
-    3: ("N.m", "_Nm", 1.0),
-    4: ("m", "_m", 1.0),
-    5: ("kg", "_kg", 1.0),
-    6: ("Pa", "_Pa", 1.0),
-    7: ("m/s2", "_mps2", 1.0),
-    8: ("Hz", "_Hz", 1.0),
-    9: ("1", "", 1.0),
-    10: ("1", "", 1.0),
-    11: ("1", "", 1.0),
-}
-#: The quantities whose values are integers: SM_QTY_FLAG, SM_QTY_COUNT, SM_QTY_ENUM.
-INTEGER_QUANTITIES = (9, 10, 11)
 SEQ_YXY, SEQ_321, SEQ_231 = 0, 1, 2
-
-
-class Options(ctypes.Structure):
-    """sm_options (SI units)."""
-
-    _fields_ = [
-        ("stature", ctypes.c_double),
-        ("mass", ctypes.c_double),
-        ("sex", ctypes.c_int),
-        ("side", ctypes.c_int),
-        ("specific_tension", ctypes.c_double),
-        ("strength_scale", ctypes.c_double),
-        ("stability_multiplier", ctypes.c_double),
-        ("dynamics", ctypes.c_int),
-        ("ligaments", ctypes.c_int),
-        ("gravity", ctypes.c_double),
-    ]
-
-
-class Segment(ctypes.Structure):
-    """sm_segment."""
-
-    _fields_ = [
-        ("length", ctypes.c_double),
-        ("mass", ctypes.c_double),
-        ("com", ctypes.c_double),
-        ("inertia", ctypes.c_double * 3),
-    ]
-
 
 _p = ctypes.c_void_p
 _dp = ctypes.POINTER(ctypes.c_double)
@@ -80,7 +34,80 @@ def _declare(name, restype, *argtypes):
     return f
 
 
+def _text(function: str):
+    """A core function of an index returning a string, as one returning str (or None)."""
+    f = _declare(function, ctypes.c_char_p, ctypes.c_int)
+    return lambda i: None if (value := f(i)) is None else value.decode()
+
+
+def _names(function: str) -> tuple[str, ...]:
+    """The names a core function gives for i = 0, 1, ... until it returns NULL."""
+    f = _text(function)
+    names = []
+    while (n := f(len(names))) is not None:
+        names.append(n)
+    return tuple(names)
+
+
+def _quantities() -> list[dict]:
+    count = _declare("sm_quantity_count", ctypes.c_int)()
+    factor = _declare("sm_quantity_factor", ctypes.c_double, ctypes.c_int)
+    integer = _declare("sm_quantity_integer", ctypes.c_int, ctypes.c_int)
+    text = {key: _text(f"sm_quantity_{key}") for key in ("name", "unit", "table_unit", "suffix")}
+    return [dict(**{key: f(q) for key, f in text.items()}, factor=factor(q), integer=bool(integer(q)))
+            for q in range(count)]
+
+
+#: Quantities (sm_quantity, SM_QUANTITY_TABLE) by index: name (ANGLE, FORCE, ...), SI unit, table unit (that of the
+#: tables, the Python API and messages), column suffix and factor from SI to the table unit, and whether the values
+#: are integers.
+QUANTITIES = _quantities()
+#: Quantity index by name (SM_QTY_FLAG is QUANTITY["FLAG"]).
+QUANTITY = {row["name"]: q for q, row in enumerate(QUANTITIES)}
+#: The quantities whose values are integers (flags, counts and codes).
+INTEGER_QUANTITIES = tuple(q for q, row in enumerate(QUANTITIES) if row["integer"])
+#: Column suffixes of the core's tables ('_deg', '_N', ...).
+UNIT_SUFFIXES = tuple(sorted({row["suffix"] for row in QUANTITIES if row["suffix"]}))
+
+
+def _options_table() -> list[dict]:
+    count = _declare("sm_option_count", ctypes.c_int)()
+    kind = _declare("sm_option_type", ctypes.c_int, ctypes.c_int)
+    qty = _declare("sm_option_quantity", ctypes.c_int, ctypes.c_int)
+    numbers = {key: _declare(f"sm_option_{key}", ctypes.c_double, ctypes.c_int) for key in ("default", "min", "max")}
+    name, items, desc = _text("sm_option_name"), _text("sm_option_items"), _text("sm_option_description")
+    return [dict(name=name(i), ctype=(ctypes.c_double, ctypes.c_int)[kind(i)], quantity=qty(i),
+                 items=tuple(items(i).split()) if items(i) else None, description=desc(i),
+                 **{key: f(i) for key, f in numbers.items()}) for i in range(count)]
+
+
+#: The model options (sm_options, SM_OPTION_TABLE) in their order: name, ctypes type, quantity, default, min and max
+#: (SI), enumeration items (or None) and description. The FMU's parameters have the same names.
+OPTIONS = _options_table()
+
+
+class Options(ctypes.Structure):
+    """sm_options (SI units), laid out from the core's option table."""
+
+    _fields_ = [(row["name"], row["ctype"]) for row in OPTIONS]
+
+
+assert ctypes.sizeof(Options) == _declare("sm_options_size", ctypes.c_size_t)(), "sm_options layout"
+
+
+class Segment(ctypes.Structure):
+    """sm_segment."""
+
+    _fields_ = [
+        ("length", ctypes.c_double),
+        ("mass", ctypes.c_double),
+        ("com", ctypes.c_double),
+        ("inertia", ctypes.c_double * 3),
+    ]
+
+
 sm_default_options = _declare("sm_default_options", None, ctypes.POINTER(Options))
+sm_check_options = _declare("sm_check_options", ctypes.c_int, ctypes.POINTER(Options), ctypes.c_char_p, ctypes.c_size_t)
 sm_model_create = _declare(
     "sm_model_create", ctypes.c_int, ctypes.POINTER(Options), ctypes.POINTER(_p), ctypes.c_char_p, ctypes.c_size_t
 )
@@ -105,19 +132,18 @@ sm_ligament_body = _declare("sm_ligament_body", ctypes.c_int, _p, ctypes.c_int, 
 
 def _table(prefix: str, with_range: bool) -> list[dict]:
     count = _declare(f"sm_{prefix}_count", ctypes.c_int)()
-    name = _declare(f"sm_{prefix}_name", ctypes.c_char_p, ctypes.c_int)
+    name, desc = _text(f"sm_{prefix}_name"), _text(f"sm_{prefix}_description")
     qty = _declare(f"sm_{prefix}_quantity", ctypes.c_int, ctypes.c_int)
-    desc = _declare(f"sm_{prefix}_description", ctypes.c_char_p, ctypes.c_int)
     rows = []
     for i in range(count):
-        unit, suffix, factor = QUANTITIES[qty(i)]
+        quantity = QUANTITIES[qty(i)]
         row = {
-            "name": name(i).decode(),
+            "name": name(i),
             "quantity": qty(i),
-            "unit": unit,
-            "column": name(i).decode() + suffix,
-            "factor": factor,
-            "description": desc(i).decode(),
+            "unit": quantity["unit"],
+            "column": name(i) + quantity["suffix"],
+            "factor": quantity["factor"],
+            "description": desc(i),
         }
         if with_range:
             row["min"] = _declare("sm_input_min", ctypes.c_double, ctypes.c_int)(i)
@@ -139,6 +165,10 @@ NOUT = len(OUTPUTS)
 OUTPUT_INDEX = {row["name"]: i for i, row in enumerate(OUTPUTS)}
 #: Size of the load-sharing problem: unknowns (SM_NX) and equalities (SM_NEQ).
 NX = _declare("sm_problem_unknowns", ctypes.c_int)()
+#: The result column that reports each unknown, in the unknowns' order (muscles, ligaments, SC, AC, GH contact xyz,
+#: scapulothoracic, stability coefficients, SC axial moment; sm_problem_unknown_output).
+UNKNOWN_COLUMNS = tuple(OUTPUTS[_declare("sm_problem_unknown_output", ctypes.c_int, ctypes.c_int)(i)]["column"]
+                        for i in range(NX))
 NEQ = _declare("sm_problem_equations", ctypes.c_int)()
 #: Lippitt & Matsen (1993) dislocation ratios of the 8 glenoid directions (0 superior, 45 deg steps to anterior).
 DISLOCATION_RATIOS = tuple(_declare("sm_dislocation_ratio", ctypes.c_double, ctypes.c_int)(i) for i in range(8))
@@ -153,15 +183,6 @@ def as_double_ptr(a: np.ndarray):
 def as_int_ptr(a: np.ndarray):
     assert a.dtype == np.intc and a.flags.c_contiguous
     return a.ctypes.data_as(_ip)
-
-
-def _names(function: str) -> tuple[str, ...]:
-    """The names a core function gives for i = 0, 1, ... until it returns NULL."""
-    f = _declare(function, ctypes.c_char_p, ctypes.c_int)
-    names = []
-    while (n := f(len(names))) is not None:
-        names.append(n.decode())
-    return tuple(names)
 
 
 def _geometry_dtype() -> np.dtype:
@@ -196,16 +217,15 @@ NMUSCLE = len(MUSCLES)
 LIGAMENTS = _names("sm_ligament_name")
 BODIES = _names("sm_body_name")
 #: Articulations of the moment arms (SM_ARTICULATION_*) and the girdle angles (SM_GIRDLE_*).
-ARTICULATIONS = ("sc", "ac", "gh", "elbow")
-GIRDLE_ANGLES = ("clavicle_protraction", "clavicle_elevation", "scapula_protraction", "scapula_lateral_rotation",
-                 "scapula_tilt")
+ARTICULATIONS = _names("sm_articulation_name")
+GIRDLE_ANGLES = _names("sm_girdle_name")
 NGIRDLE = len(GIRDLE_ANGLES)
 GIRDLE_MEASURED = GIRDLE_INPUT + 3 * NGIRDLE
 
 
 # ---- dense solver (shoulder.h "dense solver" block) -------------------------------------------------------
-IPM_MAXN, IPM_MAXM = 64, 24
-IPM_STATUS_NAMES = {0: "converged", 1: "max_iter", 2: "infeasible", 3: "numerical", 4: "bad_input"}
+IPM_MAXN, IPM_MAXM = (_declare(f, ctypes.c_int)() for f in ("sm_ipm_max_unknowns", "sm_ipm_max_equations"))
+IPM_STATUS_NAMES = dict(enumerate(_names("sm_ipm_status_name")))
 
 
 class IpmSettings(ctypes.Structure):

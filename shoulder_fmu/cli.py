@@ -10,12 +10,14 @@ import warnings
 import pandas as pd
 
 from shoulder_fmu.errors import InputError, InputWarning
-from shoulder_fmu.model import SOLVERS
+from shoulder_fmu.model import SOLVERS, Options
 from shoulder_fmu.progress import Progress
 from shoulder_fmu.subject import PERCENTILES, Subject
 from shoulder_fmu.writers import TableWriter, write_table
 
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
+#: The model options' defaults (the core's, shoulder_fmu.model.Options).
+DEFAULTS = Options()
 
 
 def _add_subject_options(p: argparse.ArgumentParser) -> None:
@@ -42,13 +44,16 @@ def _add_model_options(p: argparse.ArgumentParser):
     g = p.add_argument_group("model")
     g.add_argument("--side", choices=("right", "left"), help="arm to analyse (default: the task's side column, else right)")
     g.add_argument("--static", action="store_true", help="leave out the inertial terms")
-    g.add_argument("--specific-tension", type=float, default=88.0, metavar="N_PER_CM2",
-                   help="muscle specific tension in N/cm^2 (default 88, as in Dickerson, Chaffin & Hughes 2007)")
-    g.add_argument("--stability-multiplier", type=float, default=1.0, metavar="THETA",
-                   help="multiplier of the glenoid dislocation ratios (default 1.0)")
-    g.add_argument("--filter-cutoff", type=float, default=6.0, metavar="HZ",
-                   help="low-pass cut-off for recorded motions in Hz (default 6, as in Dickerson, Chaffin & Hughes 2007)")
-    g.add_argument("--solver", choices=SOLVERS, default="native",
+    g.add_argument("--specific-tension", type=float, default=DEFAULTS.specific_tension_N_per_cm2,
+                   metavar="N_PER_CM2",
+                   help=f"muscle specific tension in N/cm^2 (default {DEFAULTS.specific_tension_N_per_cm2:g}, as in "
+                   "Dickerson, Chaffin & Hughes 2007)")
+    g.add_argument("--stability-multiplier", type=float, default=DEFAULTS.stability_multiplier, metavar="THETA",
+                   help=f"multiplier of the glenoid dislocation ratios (default {DEFAULTS.stability_multiplier:g})")
+    g.add_argument("--filter-cutoff", type=float, default=DEFAULTS.filter_cutoff_hz, metavar="HZ",
+                   help=f"low-pass cut-off for recorded motions in Hz (default {DEFAULTS.filter_cutoff_hz:g}, as in "
+                   "Dickerson, Chaffin & Hughes 2007)")
+    g.add_argument("--solver", choices=SOLVERS, default=DEFAULTS.solver,
                    help="load-sharing solver: the native interior-point method (default) or a Python reference "
                    "backend on the same problem (osqp, cvxpy; much slower)")
     return g
@@ -396,8 +401,9 @@ def _batch_failures(index: pd.DataFrame, where: str) -> int:
 
 
 #: The batch's model options that a job file may set, with the CLI's defaults (a CLI value that differs wins).
-_JOB_DEFAULTS = {"side": None, "static": False, "specific_tension": 88.0, "stability_multiplier": 1.0,
-                 "filter_cutoff": 6.0, "solver": "native", "strength_scale": 1.0}
+_JOB_DEFAULTS = {"side": None, "static": not DEFAULTS.dynamics, "specific_tension": DEFAULTS.specific_tension_N_per_cm2,
+                 "stability_multiplier": DEFAULTS.stability_multiplier, "filter_cutoff": DEFAULTS.filter_cutoff_hz,
+                 "solver": DEFAULTS.solver, "strength_scale": DEFAULTS.strength_scale}
 
 
 def cmd_batch(args) -> int:
@@ -660,7 +666,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--mass-kg", type=float, metavar="KG", help="... body mass in kilograms")
     g.add_argument("--sex", choices=("male", "female"), help="... and sex (default male)")
     _add_input_options(p)
-    _add_model_options(p).add_argument("--strength-scale", type=float, default=1.0, metavar="S",
+    _add_model_options(p).add_argument("--strength-scale", type=float, default=DEFAULTS.strength_scale, metavar="S",
                                        help="muscle strength scale of every subject without its own (default 1)")
     _add_run_options(p)
     p.set_defaults(func=cmd_batch)

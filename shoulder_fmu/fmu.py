@@ -16,7 +16,7 @@ import pandas as pd
 from shoulder_fmu import _native as nat
 from shoulder_fmu.analysis import result_table
 from shoulder_fmu.errors import InputError
-from shoulder_fmu.model import Options
+from shoulder_fmu.model import Options, native_options
 from shoulder_fmu.motion import sample_interval
 from shoulder_fmu.subject import Subject
 from shoulder_fmu.task import GIRDLE_COLUMNS, TIME_COLUMN, measured_girdle, posture_and_load, task_side, validate_task
@@ -73,18 +73,13 @@ def build_fmu(output: str | pathlib.Path, build_dir: str | pathlib.Path | None =
 
 
 def start_values(subject: Subject, options: Options) -> dict:
-    """FMU parameter values (SI) for a subject and model options."""
-    return {
-        "stature": subject.stature_m,
-        "mass": subject.mass_kg,
-        "sex": 0 if subject.sex == "male" else 1,
-        "side": 0 if options.side == "right" else 1,
-        "specific_tension": options.specific_tension_N_per_cm2 * 1e4,
-        "strength_scale": options.strength_scale,
-        "stability_multiplier": options.stability_multiplier,
-        "dynamics": bool(options.dynamics),
-        "filter_cutoff": options.filter_cutoff_hz or 0.0,
-    }
+    """FMU parameter values (SI; Booleans as bool) for a subject and model options: every option of the core
+    (``model.native_options``). The FMU solves with the native solver only: another is an InputError."""
+    if options.solver != "native":
+        raise InputError(f"the FMU solves with the native solver only, not {options.solver!r}: analyse the task "
+                         "through analyze for another solver", field="solver")
+    flags = {row["name"] for row in nat.OPTIONS if row["quantity"] == nat.QUANTITY["FLAG"]}
+    return {name: bool(value) if name in flags else value for name, value in native_options(subject, options).items()}
 
 
 def simulate_task(fmu: str | pathlib.Path, task: pd.DataFrame, subject: Subject, options: Options | None = None,

@@ -17,32 +17,95 @@ SEGMENTS = ("upper_arm", "forearm", "hand")
 #: Solvers of the load-sharing problem: the core's interior-point method, and two Python references that solve
 #: the same assembled problem (shoulder_fmu.solvers).
 SOLVERS = BACKENDS
-#: the strength scales the core accepts (model.c); batch subject files and population sampling keep within them
-STRENGTH_SCALE_RANGE = (1e-3, 10.0)
 #: Native solver status codes (sm_ipm_status) of the reference backends' status names; Clarabel's "almost
 #: solved" (cvxpy's inaccurate) is, like the native max_iter, a last iterate short of the tolerance.
 _STATUS_CODE = {**{name: code for code, name in nat.IPM_STATUS_NAMES.items()}, "inaccurate": 1}
+_FLAG = nat.QUANTITY["FLAG"]
+
+#: The core's options (SM_OPTION_TABLE) by name.
+CORE_OPTIONS = {row["name"]: row for row in nat.OPTIONS}
+#: The core options a Subject sets (stature_m, mass_kg, sex) and those Options fields set, by field.
+SUBJECT_OPTIONS = ("stature", "mass", "sex")
+OPTION_FIELDS = {"side": "side", "dynamics": "dynamics", "specific_tension_N_per_cm2": "specific_tension",
+                 "strength_scale": "strength_scale", "stability_multiplier": "stability_multiplier",
+                 "ligaments": "ligaments", "gravity_mps2": "gravity", "filter_cutoff_hz": "filter_cutoff"}
+
+
+def _api_value(name: str, si: float):
+    """A core option's value as the Python API gives it: an item name, a bool, or a number in the table unit."""
+    row = CORE_OPTIONS[name]
+    if row["items"]:
+        return row["items"][int(si)]
+    if row["quantity"] == _FLAG:
+        return bool(si)
+    return si * nat.QUANTITIES[row["quantity"]]["factor"]
+
+
+def _default(name: str):
+    return _api_value(name, CORE_OPTIONS[name]["default"])
+
+
+#: the strength scales the core accepts; batch subject files and population sampling keep within them
+STRENGTH_SCALE_RANGE = (CORE_OPTIONS["strength_scale"]["min"], CORE_OPTIONS["strength_scale"]["max"])
 
 
 @dataclasses.dataclass(frozen=True)
 class Options:
-    """Model options. ``specific_tension_N_per_cm2`` as in the seed (88 N/cm^2 by default)."""
+    """Model options, in table units (specific tension in N/cm^2, gravity in m/s^2, the cut-off in Hz; None: no
+    filter). The defaults and supported ranges are the core's (sm_options): 88 N/cm^2, 6 Hz, ...; ``solver`` picks
+    the load-sharing solver (shoulder_fmu.solvers)."""
 
-    side: str = "right"
-    dynamics: bool = True
-    specific_tension_N_per_cm2: float = 88.0
-    strength_scale: float = 1.0
-    stability_multiplier: float = 1.0
-    ligaments: bool = False
-    gravity_mps2: float = 9.81
-    filter_cutoff_hz: float | None = 6.0
+    side: str = _default("side")
+    dynamics: bool = _default("dynamics")
+    specific_tension_N_per_cm2: float = _default("specific_tension")
+    strength_scale: float = _default("strength_scale")
+    stability_multiplier: float = _default("stability_multiplier")
+    ligaments: bool = _default("ligaments")
+    gravity_mps2: float = _default("gravity")
+    filter_cutoff_hz: float | None = _default("filter_cutoff")
     solver: str = "native"
 
     def __post_init__(self):
-        if self.side not in ("right", "left"):
+        if self.side not in CORE_OPTIONS["side"]["items"]:
             raise InputError(f"side {self.side!r}: expected 'right' or 'left'", field="side")
         if self.solver not in SOLVERS:
             raise InputError(f"solver {self.solver!r}: expected one of {', '.join(SOLVERS)}", field="solver")
+
+
+def native_options(subject: Subject, options: Options | None = None) -> dict[str, float]:
+    """The core's options (sm_options) for a subject and model options, by their names in SI units, codes and flags
+    as numbers: what ShoulderModel makes the model from, and the FMU's parameter values."""
+    options = options or Options()
+    given = {"stature": subject.stature_m, "mass": subject.mass_kg, "sex": subject.sex}
+    given.update((name, getattr(options, field)) for field, name in OPTION_FIELDS.items())
+    values = {}
+    for name, value in given.items():
+        row = CORE_OPTIONS[name]
+        if row["items"]:
+            values[name] = row["items"].index(value)
+        elif row["quantity"] == _FLAG:
+            values[name] = int(bool(value))
+        else:  # a cut-off of None: no filter, 0 in the core
+            values[name] = (value or 0.0) / nat.QUANTITIES[row["quantity"]]["factor"]
+    return values
+
+
+def _native_struct(subject: Subject, options: Options | None) -> nat.Options:
+    return nat.Options(**native_options(subject, options))
+
+
+def _option_error(message: str) -> InputError:
+    """The core's one-line option error as an InputError naming the subject or the Options field."""
+    name = message.split(" ", 1)[0]
+    fields = {core: field for field, core in OPTION_FIELDS.items()}
+    return InputError(message, field=fields.get(name, "subject"))  # stature, mass, sex or the subject's geometry
+
+
+def check_options(subject: Subject, options: Options | None = None) -> None:
+    """InputError unless the core supports the subject and options (its range check; no model is made)."""
+    err = ctypes.create_string_buffer(512)
+    if nat.sm_check_options(ctypes.byref(_native_struct(subject, options)), err, len(err)) != nat.OK:
+        raise _option_error(err.value.decode())
 
 
 class ShoulderModel:
@@ -51,21 +114,11 @@ class ShoulderModel:
     def __init__(self, subject: Subject, options: Options | None = None):
         self.subject = subject
         self.options = options or Options()
-        c = nat.Options()
-        nat.sm_default_options(ctypes.byref(c))
-        c.stature, c.mass = subject.stature_m, subject.mass_kg
-        c.sex = 0 if subject.sex == "male" else 1
-        c.side = 0 if self.options.side == "right" else 1
-        c.specific_tension = self.options.specific_tension_N_per_cm2 * 1e4
-        c.strength_scale = self.options.strength_scale
-        c.stability_multiplier = self.options.stability_multiplier
-        c.dynamics = int(self.options.dynamics)
-        c.ligaments = int(self.options.ligaments)
-        c.gravity = self.options.gravity_mps2
         err = ctypes.create_string_buffer(512)
         handle = ctypes.c_void_p()
-        if nat.sm_model_create(ctypes.byref(c), ctypes.byref(handle), err, len(err)) != nat.OK:
-            raise InputError(err.value.decode(), field="subject")
+        if nat.sm_model_create(ctypes.byref(_native_struct(subject, self.options)), ctypes.byref(handle), err,
+                               len(err)) != nat.OK:
+            raise _option_error(err.value.decode())
         self._model = handle
         self._data = ctypes.c_void_p()
         if nat.sm_data_create(self._model, ctypes.byref(self._data)) != nat.OK:

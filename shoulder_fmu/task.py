@@ -25,8 +25,7 @@ SIDE_COLUMN = "side"
 #: Rows of a task table read at a time when it is read in parts (docs/streaming.md).
 PART_ROWS = 16_384
 #: Optional measured girdle angles, all five or none (SPEC 5.1): thorax-relative, ISB, the result table's names.
-GIRDLE_COLUMNS = ("clavicle_protraction_deg", "clavicle_elevation_deg", "scapula_protraction_deg",
-                  "scapula_lateral_rotation_deg", "scapula_tilt_deg")
+GIRDLE_COLUMNS = tuple(f"{name}_deg" for name in nat.GIRDLE_ANGLES)
 #: Every column a task table may have, in the order a validated task has them.
 TASK_COLUMNS = (TIME_COLUMN, *INPUT_COLUMNS, *GIRDLE_COLUMNS, SIDE_COLUMN)
 IGNORE_EXTRA_HINT = "to leave other columns out on purpose: --ignore-extra-columns"
@@ -34,7 +33,10 @@ TRUNK_COLUMNS = ("trunk_flexion_deg", "trunk_lateral_bend_deg", "trunk_axial_rot
 #: The trunk postures, about the body's own axes, beyond which a warning says the model's validity is doubtful
 #: (ESTIMATE, docs/conventions.md): flexion range and largest lateral bend, degrees.
 TRUSTED_TRUNK_FLEXION_DEG, TRUSTED_TRUNK_BEND_DEG = (-30.0, 90.0), 45.0
-_UNIT_SUFFIX = re.compile(r"_(deg|rad|N|Nm|lb|lbf|kgf|in|ft|cm|mm|m|s|ms|kg)$")
+#: Units a column name may end in: those of the core's tables, time's, and others people write instead.
+_UNITS = {suffix.removeprefix("_") for suffix in nat.UNIT_SUFFIXES} | {"s", "rad", "lb", "lbf", "kgf", "in", "ft", "cm",
+                                                                       "mm", "ms"}
+_UNIT_SUFFIX = re.compile(f"_({'|'.join(sorted(_UNITS))})$")
 
 
 def _stem(column: str) -> str:

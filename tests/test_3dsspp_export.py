@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import shoulder_fmu as sf
+from shoulder_fmu.analysis import OUTPUT_COLUMNS
 from shoulder_fmu.adapters.threedsspp import read_export, segment_angles
-from shoulder_fmu.adapters.threedsspp.export import MUSCLES
 from shoulder_fmu.adapters.threedsspp.segments import joint_locations_from_task
 from support import REPO
 
@@ -33,6 +33,7 @@ def test_metric_record_with_shoulder_sections():
     assert shoulder.columns[0] == "muscle_biceps_1_N" and shoulder.columns[15] == "muscle_middle_deltoid_N"
     assert list(shoulder.columns[38:41]) == ["ligament_coracohumeral_N", "ligament_conoid_N", "ligament_trapezoid_N"]
     assert list(shoulder.columns[47:50]) == ["gh_force_x_N", "gh_force_y_N", "gh_force_z_N"]
+    assert list(shoulder.columns[52:]) == [f"stability_coefficient_{i}_N" for i in range(1, 9)]
     np.testing.assert_allclose(shoulder.iloc[0], np.linspace(0, 59, 60), atol=0.006)
     # hand forces: magnitude 20 N, V -60, H 90 -> (0, 10, -17.32) on the hand
     np.testing.assert_allclose(read.task.loc[1, ["hand_force_x_N", "hand_force_y_N", "hand_force_z_N"]].to_numpy(float),
@@ -85,11 +86,12 @@ def test_posture_from_segment_angles_points_the_model_along_the_exported_joints(
             assert angle < 1.0, (i, a, b)
 
 
-def test_muscle_names_match_the_core_once_it_exports_them():
-    names = [r["name"][len("muscle_"):] for r in sf._native.OUTPUTS if r["name"].startswith("muscle_")]
-    if not names:
-        pytest.skip("the core does not export muscle forces yet")
-    assert tuple(names) == MUSCLES
+def test_shoulder_analysis_columns_are_result_columns_in_the_core_order():
+    """3DSSPP's shoulder analysis compares column by column with a result table (docs/adapters.md)."""
+    columns = list(read_export(METRIC).tables["shoulder_analysis"].columns)
+    result = [c for c in OUTPUT_COLUMNS if c in columns]
+    assert result == columns
+    assert [c.removeprefix("muscle_").removesuffix("_N") for c in columns[:38]] == list(sf._native.MUSCLES)
 
 
 def corrupt(field_index=None, value=None, cut=None, line=None):

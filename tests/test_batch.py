@@ -96,7 +96,7 @@ def test_a_subject_the_model_refuses_fails_alone(job, tmp_path):
     assert index.loc["50M", "status"] == "ok"
     assert index.loc["F90.0cm15.0kg", "status"] == "failed"
     error = index.loc["F90.0cm15.0kg", "error"]
-    assert "field subject" in error and "stature = 0.9 m is outside the supported range 1.0-2.5 m" in error
+    assert "field subject" in error and "stature = 0.9 m is outside the supported range 1-2.5 m" in error
 
 
 def test_a_rerun_skips_finished_work_and_redoes_changed_or_damaged_results(job, tmp_path):

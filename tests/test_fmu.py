@@ -5,6 +5,7 @@ its validation, bad input, call sequences, logging, the rebuild from sources/, a
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 import importlib.util
 import os
 import pathlib
@@ -30,7 +31,7 @@ from shoulder_fmu import _native as nat
 from shoulder_fmu.analysis import INTEGER_COLUMNS, OUTPUT_COLUMNS, analyze
 from shoulder_fmu.cli import main
 from shoulder_fmu.fmu import INPUT_NAMES, OUTPUT_NAMES, fmi2_headers_dir, simulate_task, start_values
-from shoulder_fmu.model import Options, ShoulderModel
+from shoulder_fmu.model import CORE_OPTIONS, OPTION_FIELDS, SUBJECT_OPTIONS, Options, ShoulderModel
 from shoulder_fmu.posture import load_holding_task
 from shoulder_fmu.task import posture_and_load, validate_task
 
@@ -254,6 +255,7 @@ def test_variables_are_the_core_tables_with_si_units(description):
     by_causality = {c: [v for v in description.modelVariables if v.causality == c] for c in ("parameter", "input", "output")}
     assert [v.name for v in by_causality["input"]] == [r["name"] for r in nat.INPUTS]
     assert [v.name for v in by_causality["output"]] == [r["name"] for r in nat.OUTPUTS]
+    assert [v.name for v in by_causality["parameter"]] == [r["name"] for r in nat.OPTIONS]
     assert {v.name for v in by_causality["parameter"]} >= {"stature", "mass", "sex", "side", "specific_tension",
                                                           "stability_multiplier", "dynamics", "filter_cutoff"}
     units = {"_deg": ("rad", "deg"), "_N": ("N", None), "_Nm": ("N.m", None), "_m": ("m", None)}
@@ -335,6 +337,64 @@ def test_left_arm_and_static_mode_equal_the_python_api(fmu_path):
     for task, options in ((load_holding_task(subject), Options(side="left")), (reach_task(), Options(dynamics=False))):
         pd.testing.assert_frame_equal(simulate_task(fmu_path, task, subject, options), analyze(task, subject, options),
                                       **SOLVER_TOLERANCE)
+
+
+def quadratic_reach_task(n_frames: int = 30, rate_hz: float = 100.0) -> pd.DataFrame:
+    """Elevation and elbow quadratic in time, with a hand load: the FMU's unfiltered derivatives (the parabola
+    through the last three samples) and the analysis' central differences are both exact for it."""
+    t = np.arange(n_frames) / rate_hz
+    return validate_task(pd.DataFrame({
+        "time_s": t, "shoulder_plane_of_elevation_deg": 60.0, "shoulder_elevation_deg": 30 + 600 * t**2,
+        "elbow_flexion_deg": 90 - 500 * t**2, "hand_force_y_N": 20.0, "hand_force_z_N": -60.0,
+    }))
+
+
+#: One change per core option (SM_OPTION_TABLE): a subject (stature, mass, sex) or model options.
+OPTION_CHANGES = {
+    "stature": (sf.Subject(1.90, 80.0), {}), "mass": (sf.Subject(1.755, 100.0), {}),
+    "sex": (sf.Subject(1.755, 80.0, "female"), {}), "side": (None, {"side": "left"}),
+    "dynamics": (None, {"dynamics": False}), "specific_tension": (None, {"specific_tension_N_per_cm2": 60.0}),
+    "strength_scale": (None, {"strength_scale": 0.5}), "stability_multiplier": (None, {"stability_multiplier": 0.5}),
+    "ligaments": (None, {"ligaments": True}), "gravity": (None, {"gravity_mps2": 5.0}),
+    "filter_cutoff": (None, {"filter_cutoff_hz": 6.0}),
+}
+
+
+def test_every_core_option_is_a_subject_field_or_an_option_and_has_a_change_below():
+    assert set(SUBJECT_OPTIONS) | set(OPTION_FIELDS.values()) == set(CORE_OPTIONS) == set(OPTION_CHANGES)
+    assert set(OPTION_FIELDS) | {"solver"} == {f.name for f in dataclasses.fields(Options)}
+
+
+@pytest.mark.parametrize("option", OPTION_CHANGES)
+def test_every_option_reaches_the_fmu_as_it_reaches_analyze(fmu_path, option):
+    """Each option changed alone changes the FMU's result as it changes analyze's: with the filter off both
+    differentiate the quadratic reach exactly, so the two agree to the solver's tolerance (the first two FMU frames
+    have fewer samples, the analysis' last a one-sided difference; from those the solver starts warm from another
+    point, so its iteration counts may differ). With the filter on, the two differentiate differently (zero-lag
+    against causal, docs/fmu.md): both then move away from the unfiltered result."""
+    task, base_subject, base = quadratic_reach_task(), sf.Subject(1.755, 80.0), Options(filter_cutoff_hz=None)
+    subject, changes = OPTION_CHANGES[option]
+    subject, options = subject or base_subject, dataclasses.replace(base, **changes)
+
+    def compared(result):
+        return result.iloc[2:-1].drop(columns="solver_iterations")
+
+    unchanged = compared(analyze(task, base_subject, base))
+    expected = compared(analyze(task, subject, options))
+    actual = compared(simulate_task(fmu_path, task, subject, options))
+    assert not np.allclose(expected.to_numpy(float), unchanged.to_numpy(float), **SOLVER_TOLERANCE)
+    if option == "filter_cutoff":
+        unfiltered = compared(simulate_task(fmu_path, task, base_subject, base))
+        pd.testing.assert_frame_equal(unfiltered, unchanged, **SOLVER_TOLERANCE)
+        assert not np.allclose(actual.to_numpy(float), unfiltered.to_numpy(float), **SOLVER_TOLERANCE)
+    else:
+        pd.testing.assert_frame_equal(actual, expected, **SOLVER_TOLERANCE)
+
+
+def test_simulate_task_refuses_an_option_the_fmu_does_not_have(fmu_path):
+    subject = sf.Subject.percentile("50M")
+    with pytest.raises(sf.InputError, match=r"^field solver: the FMU solves with the native solver only, not 'osqp'"):
+        simulate_task(fmu_path, quadratic_reach_task(), subject, Options(solver="osqp"))
 
 
 @pytest.mark.parametrize("cutoff_hz", [6.0, 15.0])
@@ -654,9 +714,10 @@ def test_simulate_task_reports_the_frame_the_fmu_discarded(fmu_path, monkeypatch
 
 @pytest.mark.parametrize("parameters, message", [
     ({"stature": 175.0}, "fmi2ExitInitializationMode: invalid parameter: stature = 175 m is outside the supported range "
-                         "1.0-2.5 m (it looks like centimetres: give metres)"),
+                         "1-2.5 m (it looks like centimetres: give metres)"),
     ({"mass": 5.0}, "invalid parameter: mass = 5 kg is outside the supported range"),
-    ({"filter_cutoff": -1.0}, "invalid parameter: filter_cutoff = -1 Hz: expected 0 (no filter) or a cut-off"),
+    ({"filter_cutoff": -1.0}, "invalid parameter: filter_cutoff = -1 Hz is outside the supported range 0-1000 Hz"),
+    ({"gravity": 25.0}, "invalid parameter: gravity = 25 m/s2 is outside the supported range 0-20 m/s2"),
     ({"stability_multiplier": 0.0}, "invalid parameter: stability_multiplier = 0 is outside"),
 ])
 def test_invalid_parameters_fail_initialization_with_the_parameter_named(fmu_dir, description, parameters, message):

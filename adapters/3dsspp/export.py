@@ -18,6 +18,7 @@ import re
 import numpy as np
 import pandas as pd
 
+from shoulder_fmu import _native as nat
 from shoulder_fmu.errors import InputError
 from shoulder_fmu.formats.common import (INCH_M, POUND_FORCE_N, POUND_KG, TaskFile, checked_subject, parse_number,
                                          read_text, task_from_rows)
@@ -36,21 +37,10 @@ EXPORT_SIDE_ANGLES = ("hand V", "hand H", "hand rotation", "forearm V", "forearm
                       "clavicle V", "clavicle H", "upper leg V", "upper leg H", "lower leg V", "lower leg H", "foot V",
                       "foot H")
 assert set(EXPORT_SIDE_ANGLES) == set(SIDE_SEGMENT_ANGLES)
-#: The 38 muscle elements in the order 3DSSPP exports them (SPEC 4.2), snake case as in the result table.
-MUSCLES = ("biceps_1", "biceps_2", "brachialis", "brachioradialis", "triceps_1", "triceps_2", "triceps_3",
-           "teres_major", "subscapularis_1", "subscapularis_2", "subscapularis_3", "teres_minor", "infraspinatus_1",
-           "infraspinatus_2", "supraspinatus", "middle_deltoid", "anterior_deltoid", "posterior_deltoid",
-           "coracobrachialis", "upper_latissimus_dorsi", "lower_latissimus_dorsi", "pectoralis_major_1",
-           "pectoralis_major_2", "trapezius_1", "trapezius_2", "trapezius_3", "trapezius_4", "pectoralis_minor",
-           "levator_scapulae", "rhomboid_minor", "rhomboid_major", "upper_serratus_anterior",
-           "middle_serratus_anterior", "lower_serratus_anterior", "sternohyoid", "omohyoid", "subclavius",
-           "sternocleidomastoid")
-LIGAMENTS = ("coracohumeral", "conoid", "trapezoid")
-#: `shdr anls` in order: muscle forces, ligament forces, SC/AC/GH contact xyz, scapulothoracic, stability c1-c8.
-SHOULDER_COLUMNS = tuple(f"muscle_{m}_N" for m in MUSCLES) + tuple(f"ligament_{m}_N" for m in LIGAMENTS) + tuple(
-    f"{j}_force_{a}_N" for j in ("sc", "ac", "gh") for a in "xyz") + (
-    "scapulothoracic_superior_N", "scapulothoracic_inferior_N") + tuple(
-    f"gh_stability_coefficient_{i}_N" for i in range(1, 9))
+#: `shdr anls` in order: the unknowns of the load-sharing problem of Dickerson, Chaffin & Hughes (2007) (SPEC 4.4:
+#: muscle and ligament forces, SC/AC/GH contact xyz, scapulothoracic, stability c1-c8), named by the core's result
+#: columns that report them; the SC axial moment is an unknown of ours, not of the paper's.
+SHOULDER_COLUMNS = tuple(c for c in nat.UNKNOWN_COLUMNS if c != "sc_axial_moment_Nm")
 NEEDED = {"seg ang": 35, "hand forces": 6, "jnt loc": 3 * len(JOINT_LOCATION_NAMES), "shdr anls": len(SHOULDER_COLUMNS)}
 
 

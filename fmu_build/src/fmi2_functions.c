@@ -65,7 +65,7 @@ typedef struct {
     int state;                   /* one of the call-sequence states */
     double time;                 /* the current communication point */
     double last_successful_time; /* end of the last completed step */
-    fmu_parameters parameters;
+    sm_options parameters;       /* the FMU's parameters are the core's options */
     double inputs[SM_NIN];       /* as set, before any mirroring (the core mirrors) */
     posture_filter filter;       /* the posture samples of the completed steps */
     /* posture rates (order 1) and accelerations (order 2) given by fmi2SetRealInputDerivatives for the
@@ -85,7 +85,7 @@ typedef struct {
     sm_data* pending_data;
     sm_data* data; /* the core's data after the last completed step (warm start) */
     sm_model* model;
-    fmu_parameters model_parameters; /* the parameters model was made from */
+    sm_options model_parameters;     /* the parameters model was made from */
     fmi2CallbackFunctions callbacks;
     char* name;
     int logging_on;                  /* fmi2Instantiate's loggingOn, restored by fmi2Reset */
@@ -157,7 +157,7 @@ static int allowed(instance* in, int call) {
 static void set_start_values(instance* in) {
     memset(&in->s, 0, sizeof in->s);
     in->s.state = INSTANTIATED;
-    fmu_default_parameters(&in->s.parameters);
+    sm_default_options(&in->s.parameters);
     for (int i = 0; i < SM_NIN; i++) in->s.inputs[i] = FMU_INPUT_START;
     posture_filter_reset(&in->s.filter);
     in->s.outputs_stale = 1;
@@ -168,11 +168,10 @@ static void set_start_values(instance* in) {
 /* Makes the model for the current parameters when they changed (the parameters are fixed after
  * initialization, so this runs before the first frame and after fmi2SetFMUstate only). */
 static fmi2Status ensure_model(instance* in, const char* caller) {
-    if (in->model && memcmp(&in->model_parameters, &in->s.parameters, sizeof(fmu_parameters)) == 0) return fmi2OK;
+    if (in->model && memcmp(&in->model_parameters, &in->s.parameters, sizeof(sm_options)) == 0) return fmi2OK;
     char err[256];
     sm_model* m = NULL;
-    if (!fmu_check_parameters(&in->s.parameters, err, sizeof err) ||
-        sm_model_create(&in->s.parameters.options, &m, err, sizeof err) != SM_OK) {
+    if (sm_model_create(&in->s.parameters, &m, err, sizeof err) != SM_OK) {
         log_error(in, "%s: invalid parameter: %s", caller, err);
         return fmi2Error;
     }
@@ -278,8 +277,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         default_logging(in);
         in->name = malloc(strlen(instanceName) + 1);
         if (in->name) strcpy(in->name, instanceName);
-        fmu_default_parameters(&in->model_parameters);
-        if (!in->name || sm_model_create(&in->model_parameters.options, &in->model, NULL, 0) != SM_OK ||
+        sm_default_options(&in->model_parameters);
+        if (!in->name || sm_model_create(&in->model_parameters, &in->model, NULL, 0) != SM_OK ||
             sm_data_create(in->model, &in->data) != SM_OK || sm_data_create(in->model, &in->pending_data) != SM_OK) {
             fmi2FreeInstance(in);
             in = NULL;
@@ -378,7 +377,7 @@ static fmi2Status get_values(instance* in, const char* caller, const fmi2ValueRe
             if (s == fmi2Error) return s;
             if (s > status) status = s;
         }
-        out[i] = v->causality == FMU_PARAMETER ? fmu_parameter_get(&in->s.parameters, v->index)
+        out[i] = v->causality == FMU_PARAMETER ? sm_option_get(&in->s.parameters, v->index)
                : v->causality == FMU_INPUT     ? in->s.inputs[v->index]
                                                : in->s.outputs[v->index];
     }
@@ -412,7 +411,7 @@ static fmi2Status set_values(instance* in, const char* caller, const fmi2ValueRe
     }
     for (size_t i = 0; i < nvr; i++) {
         const fmu_variable* v = fmu_variable_by_vr(vr[i]);
-        if (v->causality == FMU_PARAMETER) fmu_parameter_set(&in->s.parameters, v->index, value[i]);
+        if (v->causality == FMU_PARAMETER) sm_option_set(&in->s.parameters, v->index, value[i]);
         else in->s.inputs[v->index] = value[i];
     }
     if (nvr > 0) {
@@ -593,16 +592,16 @@ static int restorable(const instance* in, const fmu_state* s, sm_model** model, 
         return reject(why, n, "its call-sequence state (%d) is not one of this FMU's", s->state);
     if (!isfinite(s->time) || !isfinite(s->last_successful_time))
         return reject(why, n, "its time is not a finite number");
-    fmu_parameters canonical;
-    fmu_default_parameters(&canonical);
+    sm_options canonical;
+    sm_default_options(&canonical);
     for (int i = 0; i < fmu_variable_count(); i++) {
         const fmu_variable* v = fmu_variable_at(i);
         if (v->causality != FMU_PARAMETER) continue;
-        const double value = fmu_parameter_get(&s->parameters, v->index);
+        const double value = sm_option_get(&s->parameters, v->index);
         const int items = fmu_enumeration_size(v);
         if (!isfinite(value) || (items && (value < 0 || value >= items)))
             return reject(why, n, "its parameter %s = %g is not a value of the parameter", v->name, value);
-        fmu_parameter_set(&canonical, v->index, value);
+        sm_option_set(&canonical, v->index, value);
     }
     if (memcmp(&canonical, &s->parameters, sizeof canonical) != 0)
         return reject(why, n, "its model options include values that are not FMU parameters");
@@ -617,8 +616,7 @@ static int restorable(const instance* in, const fmu_state* s, sm_model** model, 
     const int has_model = s->state & (STEP_COMPLETE | STEP_FAILED | TERMINATED);
     if (!has_model || (in->model && memcmp(&in->model_parameters, &s->parameters, sizeof s->parameters) == 0)) return 1;
     char err[256];
-    if (!fmu_check_parameters(&s->parameters, err, sizeof err) ||
-        sm_model_create(&s->parameters.options, model, err, sizeof err) != SM_OK) {
+    if (sm_model_create(&s->parameters, model, err, sizeof err) != SM_OK) {
         *model = NULL;
         return reject(why, n, "its parameters are invalid: %s", err);
     }

@@ -9,59 +9,22 @@
 
 #include "fmu_variables.h"
 
-/* Declared type, quantity, unit and display unit of each sm_quantity that is a Real. */
-typedef struct { const char *type, *quantity, *unit, *display_unit; } quantity_info;
-static const quantity_info QUANTITIES[] = {
-    [SM_QTY_NONE] = {NULL, NULL, NULL, NULL},
-    [SM_QTY_ANGLE] = {"Angle", "Angle", "rad", "deg"},
-    [SM_QTY_FORCE] = {"Force", "Force", "N", NULL},
-    [SM_QTY_MOMENT] = {"Moment", "Moment", "N.m", NULL},
-    [SM_QTY_LENGTH] = {"Length", "Length", "m", NULL},
-    [SM_QTY_MASS] = {"Mass", "Mass", "kg", NULL},
-    [SM_QTY_STRESS] = {"Stress", "Stress", "Pa", "N/cm2"},
-    [SM_QTY_ACCEL] = {"Acceleration", "Acceleration", "m/s2", NULL},
-    [SM_QTY_FREQ] = {"Frequency", "Frequency", "Hz", NULL},
-    [SM_QTY_FLAG] = {NULL, NULL, NULL, NULL},
-    [SM_QTY_COUNT] = {NULL, NULL, NULL, NULL},
-    [SM_QTY_ENUM] = {NULL, NULL, NULL, NULL},
-};
-enum { NQUANTITY = sizeof QUANTITIES / sizeof QUANTITIES[0] };
-
-/* SI base-unit exponents (kg, m, s, rad) and display units (value shown = factor * value). */
-typedef struct { const char* name; int kg, m, s, rad; const char* display; double factor; } unit_info;
-static const unit_info UNITS[] = {
-    {"rad", 0, 0, 0, 1, "deg", 57.295779513082323},
-    {"N", 1, 1, -2, 0, NULL, 0},
-    {"N.m", 1, 2, -2, 0, NULL, 0},
-    {"m", 0, 1, 0, 0, NULL, 0},
-    {"kg", 1, 0, 0, 0, NULL, 0},
-    {"Pa", 1, -1, -2, 0, "N/cm2", 1e-4},
-    {"m/s2", 0, 1, -2, 0, NULL, 0},
-    {"Hz", 0, 0, -1, 0, NULL, 0},
-};
-enum { NUNIT = sizeof UNITS / sizeof UNITS[0] };
-
 static const char* const TYPE_ELEMENTS[FMU_NTYPE] = {"Real", "Integer", "Boolean", "Enumeration"};
 static const char* const CAUSALITIES[] = {"parameter", "input", "output"};
 
-static const quantity_info* real_quantity(const fmu_variable* v) {
-    return v->type == FMU_REAL && v->quantity >= 0 && v->quantity < NQUANTITY && QUANTITIES[v->quantity].type
-               ? &QUANTITIES[v->quantity] : NULL;
+/* The quantity of a Real variable with a unit (its declared type), else -1. */
+static int real_quantity(const fmu_variable* v) {
+    return v->type == FMU_REAL && sm_quantity_fmi_type(v->quantity) ? v->quantity : -1;
 }
 
 static int quantity_used(int q) {
-    for (int i = 0; i < fmu_variable_count(); i++) {
-        const quantity_info* info = real_quantity(fmu_variable_at(i));
-        if (info == &QUANTITIES[q]) return 1;
-    }
+    for (int i = 0; i < fmu_variable_count(); i++)
+        if (real_quantity(fmu_variable_at(i)) == q) return 1;
     return 0;
 }
 
-static int unit_used(const char* unit) {
-    for (int q = 0; q < NQUANTITY; q++)
-        if (QUANTITIES[q].unit && strcmp(QUANTITIES[q].unit, unit) == 0 && quantity_used(q)) return 1;
-    return 0;
-}
+/* A display unit where the table unit is not the SI unit (deg for rad, N/cm2 for Pa). */
+static int has_display_unit(int q) { return sm_quantity_factor(q) != 1.0; }
 
 /* Enumeration type name: the variable's name capitalised (sex -> Sex). */
 static void enumeration_type(const fmu_variable* v, char out[64]) {
@@ -95,11 +58,11 @@ static void write_items(FILE* f, const fmu_variable* v) {
 
 static void write_type_definitions(FILE* f) {
     fputs("  <TypeDefinitions>\n", f);
-    for (int q = 0; q < NQUANTITY; q++) {
-        const quantity_info* t = &QUANTITIES[q];
-        if (!t->type || !quantity_used(q)) continue;
-        fprintf(f, "    <SimpleType name=\"%s\">\n      <Real quantity=\"%s\" unit=\"%s\"", t->type, t->quantity, t->unit);
-        if (t->display_unit) fprintf(f, " displayUnit=\"%s\"", t->display_unit);
+    for (int q = 0; q < sm_quantity_count(); q++) {
+        if (!quantity_used(q)) continue;
+        const char* type = sm_quantity_fmi_type(q);
+        fprintf(f, "    <SimpleType name=\"%s\">\n      <Real quantity=\"%s\" unit=\"%s\"", type, type, sm_quantity_unit(q));
+        if (has_display_unit(q)) fprintf(f, " displayUnit=\"%s\"", sm_quantity_table_unit(q));
         fputs("/>\n    </SimpleType>\n", f);
     }
     for (int i = 0; i < fmu_variable_count(); i++) {
@@ -114,24 +77,24 @@ static void write_type_definitions(FILE* f) {
     fputs("  </TypeDefinitions>\n", f);
 }
 
+/* One unit per quantity: the SI unit with its base-unit exponents and, if any, its display unit. */
 static void write_unit_definitions(FILE* f) {
+    static const char* const BASE[4] = {"kg", "m", "s", "rad"};
     fputs("  <UnitDefinitions>\n", f);
-    for (int u = 0; u < NUNIT; u++) {
-        const unit_info* x = &UNITS[u];
-        if (!unit_used(x->name)) continue;
-        fprintf(f, "    <Unit name=\"%s\">\n      <BaseUnit", x->name);
-        if (x->kg) fprintf(f, " kg=\"%d\"", x->kg);
-        if (x->m) fprintf(f, " m=\"%d\"", x->m);
-        if (x->s) fprintf(f, " s=\"%d\"", x->s);
-        if (x->rad) fprintf(f, " rad=\"%d\"", x->rad);
+    for (int q = 0; q < sm_quantity_count(); q++) {
+        if (!quantity_used(q)) continue;
+        fprintf(f, "    <Unit name=\"%s\">\n      <BaseUnit", sm_quantity_unit(q));
+        for (int b = 0; b < 4; b++)
+            if (sm_quantity_base_exponent(q, b)) fprintf(f, " %s=\"%d\"", BASE[b], sm_quantity_base_exponent(q, b));
         fputs("/>\n", f);
-        if (x->display) fprintf(f, "      <DisplayUnit name=\"%s\" factor=\"%.17g\"/>\n", x->display, x->factor);
+        if (has_display_unit(q))
+            fprintf(f, "      <DisplayUnit name=\"%s\" factor=\"%.17g\"/>\n", sm_quantity_table_unit(q), sm_quantity_factor(q));
         fputs("    </Unit>\n", f);
     }
     fputs("  </UnitDefinitions>\n", f);
 }
 
-static int write_variable(FILE* f, const fmu_variable* v, const fmu_parameters* defaults) {
+static int write_variable(FILE* f, const fmu_variable* v, const sm_options* defaults) {
     fprintf(f, "    <ScalarVariable name=\"%s\" valueReference=\"%u\" description=\"", v->name, v->vr);
     xml_text(f, v->description);
     const char* variability = v->causality == FMU_PARAMETER ? "fixed" : v->type == FMU_REAL ? "continuous" : "discrete";
@@ -139,15 +102,14 @@ static int write_variable(FILE* f, const fmu_variable* v, const fmu_parameters* 
     if (v->causality == FMU_PARAMETER) fputs(" initial=\"exact\"", f);
     if (v->causality == FMU_OUTPUT) fputs(" initial=\"calculated\"", f);
     fprintf(f, ">\n      <%s", TYPE_ELEMENTS[v->type]);
-    const quantity_info* q = real_quantity(v);
-    if (q) fprintf(f, " declaredType=\"%s\"", q->type);
+    if (real_quantity(v) >= 0) fprintf(f, " declaredType=\"%s\"", sm_quantity_fmi_type(v->quantity));
     if (v->type == FMU_ENUMERATION) {
         char type[64];
         enumeration_type(v, type);
         fprintf(f, " declaredType=\"%s\"", type);
     }
     if (v->causality != FMU_OUTPUT) {
-        const double start = v->causality == FMU_PARAMETER ? fmu_parameter_get(defaults, v->index) : FMU_INPUT_START;
+        const double start = v->causality == FMU_PARAMETER ? sm_option_get(defaults, v->index) : FMU_INPUT_START;
         if (v->has_range && !(v->min <= start && start <= v->max)) {
             fprintf(stderr, "fmu_describe: the start value of %s is outside its range\n", v->name);
             return 0;
@@ -192,8 +154,8 @@ int main(int argc, char** argv) {
     }
     char guid[39];
     fmu_guid(guid);
-    fmu_parameters defaults;
-    fmu_default_parameters(&defaults);
+    sm_options defaults;
+    sm_default_options(&defaults);
 
     fputs("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n", f);
     fprintf(f,

@@ -1,26 +1,28 @@
 /* fmu_variables.c - the FMU's variable table (see fmu_variables.h), its parameters and its GUID. */
-#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "fmu_variables.h"
 
-/* Flags become Booleans and counts and codes Integers; everything else is Real. */
+/* Flags become Booleans and counts and codes Integers (coded options: Enumerations of their items); everything
+ * else is Real. */
 #define FMU_TYPE_OF_(qty) ((qty) == SM_QTY_FLAG ? FMU_BOOLEAN : ((qty) == SM_QTY_COUNT || (qty) == SM_QTY_ENUM) ? FMU_INTEGER : FMU_REAL)
+#define FMU_PARAMETER_TYPE_(qty) ((qty) == SM_QTY_ENUM ? FMU_ENUMERATION : FMU_TYPE_OF_(qty))
 
-#define PARAMETER_ROW_(id, name, type, qty, items, desc) \
-    {name, desc, FMU_PARAMETER, type, qty, FMU_P_##id, FMU_VR_PARAMETER + FMU_P_##id, items, 0, 0.0, 0.0},
+#define PARAMETER_ROW_(id, member, type, qty, def, lo, hi, items, desc) \
+    {#member, desc, FMU_PARAMETER, FMU_PARAMETER_TYPE_(qty), qty, SM_OPT_##id, FMU_VR_PARAMETER + SM_OPT_##id, items, \
+     FMU_PARAMETER_TYPE_(qty) == FMU_REAL, lo, hi},
 #define INPUT_ROW_(id, name, qty, lo, hi, desc) \
     {name, desc, FMU_INPUT, FMU_REAL, qty, SM_IN_##id, FMU_VR_INPUT + SM_IN_##id, NULL, 1, lo, hi},
 #define OUTPUT_ROW_(id, name, qty, desc) \
     {name, desc, FMU_OUTPUT, FMU_TYPE_OF_(qty), qty, SM_OUT_##id, FMU_VR_OUTPUT + SM_OUT_##id, NULL, 0, 0.0, 0.0},
 
 static const fmu_variable VARIABLES[] = {
-    FMU_PARAMETER_TABLE(PARAMETER_ROW_) SM_INPUT_TABLE(INPUT_ROW_) SM_OUTPUT_TABLE(OUTPUT_ROW_)
+    SM_OPTION_TABLE(PARAMETER_ROW_) SM_INPUT_TABLE(INPUT_ROW_) SM_OUTPUT_TABLE(OUTPUT_ROW_)
 };
-enum { NVARIABLES = FMU_NPARAMETER + SM_NIN + SM_NOUT };
+enum { NVARIABLES = SM_NOPTION + SM_NIN + SM_NOUT };
 typedef char variable_count_matches_[sizeof VARIABLES / sizeof VARIABLES[0] == NVARIABLES ? 1 : -1];
-typedef char inputs_fit_their_range_[SM_NIN <= FMU_VR_OUTPUT - FMU_VR_INPUT && FMU_NPARAMETER < FMU_VR_INPUT ? 1 : -1];
+typedef char inputs_fit_their_range_[SM_NIN <= FMU_VR_OUTPUT - FMU_VR_INPUT && SM_NOPTION < FMU_VR_INPUT ? 1 : -1];
 
 #define LOG_ROW_(id, name, desc) {name, desc},
 static const struct { const char *name, *description; } LOG_CATEGORIES[FMU_NLOG] = {FMU_LOG_TABLE(LOG_ROW_)};
@@ -30,9 +32,9 @@ int fmu_variable_count(void) { return NVARIABLES; }
 const fmu_variable* fmu_variable_at(int i) { return i >= 0 && i < NVARIABLES ? &VARIABLES[i] : NULL; }
 
 const fmu_variable* fmu_variable_by_vr(unsigned vr) {
-    if (vr >= FMU_VR_OUTPUT && vr - FMU_VR_OUTPUT < (unsigned)SM_NOUT) return &VARIABLES[FMU_NPARAMETER + SM_NIN + (vr - FMU_VR_OUTPUT)];
-    if (vr >= FMU_VR_INPUT && vr - FMU_VR_INPUT < (unsigned)SM_NIN) return &VARIABLES[FMU_NPARAMETER + (vr - FMU_VR_INPUT)];
-    if (vr >= FMU_VR_PARAMETER && vr - FMU_VR_PARAMETER < (unsigned)FMU_NPARAMETER) return &VARIABLES[vr - FMU_VR_PARAMETER];
+    if (vr >= FMU_VR_OUTPUT && vr - FMU_VR_OUTPUT < (unsigned)SM_NOUT) return &VARIABLES[SM_NOPTION + SM_NIN + (vr - FMU_VR_OUTPUT)];
+    if (vr >= FMU_VR_INPUT && vr - FMU_VR_INPUT < (unsigned)SM_NIN) return &VARIABLES[SM_NOPTION + (vr - FMU_VR_INPUT)];
+    if (vr >= FMU_VR_PARAMETER && vr - FMU_VR_PARAMETER < (unsigned)SM_NOPTION) return &VARIABLES[vr - FMU_VR_PARAMETER];
     return NULL;
 }
 
@@ -45,53 +47,6 @@ int fmu_enumeration_size(const fmu_variable* v) {
 
 const char* fmu_log_category_name(int c) { return c >= 0 && c < FMU_NLOG ? LOG_CATEGORIES[c].name : NULL; }
 const char* fmu_log_category_description(int c) { return c >= 0 && c < FMU_NLOG ? LOG_CATEGORIES[c].description : NULL; }
-
-/* ---- parameters ---------------------------------------------------------------------------------------- */
-void fmu_default_parameters(fmu_parameters* p) {
-    memset(p, 0, sizeof *p);
-    sm_default_options(&p->options);
-    p->filter_cutoff = FMU_DEFAULT_FILTER_CUTOFF;
-}
-
-double fmu_parameter_get(const fmu_parameters* p, int id) {
-    const sm_options* o = &p->options;
-    switch (id) {
-    case FMU_P_STATURE: return o->stature;
-    case FMU_P_MASS: return o->mass;
-    case FMU_P_SEX: return o->sex;
-    case FMU_P_SIDE: return o->side;
-    case FMU_P_SPECIFIC_TENSION: return o->specific_tension;
-    case FMU_P_STRENGTH_SCALE: return o->strength_scale;
-    case FMU_P_STABILITY_MULTIPLIER: return o->stability_multiplier;
-    case FMU_P_DYNAMICS: return o->dynamics;
-    case FMU_P_FILTER_CUTOFF: return p->filter_cutoff;
-    default: return 0.0;
-    }
-}
-
-void fmu_parameter_set(fmu_parameters* p, int id, double v) {
-    sm_options* o = &p->options;
-    switch (id) {
-    case FMU_P_STATURE: o->stature = v; break;
-    case FMU_P_MASS: o->mass = v; break;
-    case FMU_P_SEX: o->sex = (int)v; break;
-    case FMU_P_SIDE: o->side = (int)v; break;
-    case FMU_P_SPECIFIC_TENSION: o->specific_tension = v; break;
-    case FMU_P_STRENGTH_SCALE: o->strength_scale = v; break;
-    case FMU_P_STABILITY_MULTIPLIER: o->stability_multiplier = v; break;
-    case FMU_P_DYNAMICS: o->dynamics = v != 0.0; break;
-    case FMU_P_FILTER_CUTOFF: p->filter_cutoff = v; break;
-    default: break;
-    }
-}
-
-int fmu_check_parameters(const fmu_parameters* p, char* err, size_t errlen) {
-    if (!isfinite(p->filter_cutoff) || p->filter_cutoff < 0.0 || p->filter_cutoff > 1e3) {
-        snprintf(err, errlen, "filter_cutoff = %g Hz: expected 0 (no filter) or a cut-off up to 1000 Hz", p->filter_cutoff);
-        return 0;
-    }
-    return 1;
-}
 
 /* ---- GUID ---------------------------------------------------------------------------------------------- */
 typedef struct { unsigned long long a, b; } hash128;

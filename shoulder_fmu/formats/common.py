@@ -104,10 +104,10 @@ def parse_number(token: str, source: str, line: int | None, field: str) -> float
 
 def checked_subject(subject: Subject, source: str, line: int | None, field: str) -> Subject:
     """``subject`` once the native core accepts it (its range check), else an InputError pointing at the file."""
-    from shoulder_fmu.model import ShoulderModel
+    from shoulder_fmu.model import check_options
 
     try:
-        ShoulderModel(subject)
+        check_options(subject)
     except InputError as exc:
         raise InputError(str(exc).removeprefix("field subject: "), source=source, line=line, field=field) from None
     return subject

@@ -34,28 +34,34 @@ typedef enum { SM_OK = 0, SM_WARNING = 1, SM_DISCARD = 2, SM_ERROR = 3 } sm_stat
 typedef enum { SM_MALE = 0, SM_FEMALE = 1 } sm_sex;
 typedef enum { SM_RIGHT = 0, SM_LEFT = 1 } sm_side;
 
-/* Physical quantity of a table entry: fixes its SI unit, its unit suffix in tables and its display unit. */
-typedef enum {
-    SM_QTY_NONE = 0, /* dimensionless ratio */
-    SM_QTY_ANGLE,    /* rad (tables and FMU display: deg) */
-    SM_QTY_FORCE,    /* N */
-    SM_QTY_MOMENT,   /* N m */
-    SM_QTY_LENGTH,   /* m */
-    SM_QTY_MASS,     /* kg */
-    SM_QTY_STRESS,   /* Pa (N/m^2) */
-    SM_QTY_ACCEL,    /* m/s^2 */
-    SM_QTY_FREQ,     /* Hz */
-    SM_QTY_FLAG,     /* 0 or 1 */
-    SM_QTY_COUNT,    /* integer-valued */
-    SM_QTY_ENUM      /* integer code documented in the description */
-} sm_quantity;
+/* Physical quantities of the table entries: one row fixes a quantity's SI unit and the unit people read it in.
+ * X(ID, SI unit, table unit, table suffix, factor, FMI type, kg, m, s, rad, integer): a value in SI times factor is
+ * in the table unit, the unit of the task and result tables (their columns end in the suffix), of the Python API
+ * and of error messages, and the FMU's display unit; FMI type: the declared type of a Real in modelDescription.xml
+ * (NULL: no unit); kg, m, s, rad: the SI unit's base-unit exponents; integer: the values are integers. */
+#define SM_PI_ 3.14159265358979323846
+#define SM_QUANTITY_TABLE(X)                                                                                \
+    X(NONE, "1", "", "", 1.0, NULL, 0, 0, 0, 0, 0)                /* dimensionless ratio */                \
+    X(ANGLE, "rad", "deg", "_deg", 180.0 / SM_PI_, "Angle", 0, 0, 0, 1, 0)                                 \
+    X(FORCE, "N", "N", "_N", 1.0, "Force", 1, 1, -2, 0, 0)                                                 \
+    X(MOMENT, "N.m", "N m", "_Nm", 1.0, "Moment", 1, 2, -2, 0, 0)                                          \
+    X(LENGTH, "m", "m", "_m", 1.0, "Length", 0, 1, 0, 0, 0)                                                \
+    X(MASS, "kg", "kg", "_kg", 1.0, "Mass", 1, 0, 0, 0, 0)                                                 \
+    X(STRESS, "Pa", "N/cm2", "_N_per_cm2", 1e-4, "Stress", 1, -1, -2, 0, 0)                                \
+    X(ACCEL, "m/s2", "m/s2", "_mps2", 1.0, "Acceleration", 0, 1, -2, 0, 0)                                 \
+    X(FREQ, "Hz", "Hz", "_Hz", 1.0, "Frequency", 0, 0, -1, 0, 0)                                           \
+    X(FLAG, "1", "", "", 1.0, NULL, 0, 0, 0, 0, 1)                /* 0 or 1 */                             \
+    X(COUNT, "1", "", "", 1.0, NULL, 0, 0, 0, 0, 1)               /* integer-valued */                     \
+    X(ENUM, "1", "", "", 1.0, NULL, 0, 0, 0, 0, 1)                /* integer code documented in the description */
+#define SM_ENUM_QTY_(id, unit, table_unit, suffix, factor, fmi_type, kg, m, s, rad, integer) SM_QTY_##id,
+typedef enum { SM_QUANTITY_TABLE(SM_ENUM_QTY_) SM_NQUANTITY } sm_quantity;
+#undef SM_ENUM_QTY_
 
 /* ---- per-frame inputs ----------------------------------------------------------------------------------
  * X(ID, name, quantity, min, max, description). The first SM_NIN doubles of sm_input, in this order.
  * Ranges are the supported domain; a value outside gives SM_DISCARD naming the input. The trunk's cover every
  * orientation of the thorax: the model is the same for any heading (gravity is along -z) and for any flexion and
  * bend, which act only through the weights' direction in the thorax frame (docs/conventions.md). */
-#define SM_PI_ 3.14159265358979323846
 #define SM_DEG_(x) ((x) * SM_PI_ / 180.0)
 #define SM_INPUT_TABLE(X)                                                                                   \
     X(TRUNK_FLEXION, "trunk_flexion", SM_QTY_ANGLE, SM_DEG_(-180), SM_DEG_(180),                            \
@@ -92,9 +98,25 @@ enum { SM_INPUT_TABLE(SM_ENUM_IN_) SM_NIN };
 /* The 10 posture coordinates are the first inputs. */
 enum { SM_NQ = SM_IN_HAND_FORCE_X };
 
-/* The girdle angles (thorax-relative, ISB; docs/geometry.md), given by the shoulder rhythm or measured. */
-enum { SM_GIRDLE_CLAVICLE_PROTRACTION = 0, SM_GIRDLE_CLAVICLE_ELEVATION, SM_GIRDLE_SCAPULA_PROTRACTION,
-       SM_GIRDLE_SCAPULA_LATERAL_ROTATION, SM_GIRDLE_SCAPULA_TILT, SM_NGIRDLE };
+/* The girdle angles (thorax-relative, ISB; docs/geometry.md), given by the shoulder rhythm or measured; their names
+ * are the outputs' and the measured-girdle columns'. SM_GIRDLE_LIST(M, X) calls M(X, ID, name, description),
+ * SM_GIRDLE_TABLE(X) calls X(ID, name, description). */
+#define SM_GIRDLE_LIST(M, X)                                                                                \
+    M(X, CLAVICLE_PROTRACTION, "clavicle_protraction",                                                         \
+      "clavicle relative to thorax, ISB Y-X-Z 1st angle: lateral end forward positive (rhythm)")           \
+    M(X, CLAVICLE_ELEVATION, "clavicle_elevation",                                                             \
+      "clavicle relative to thorax, ISB Y-X-Z 2nd angle negated: lateral end up positive (rhythm)")        \
+    M(X, SCAPULA_PROTRACTION, "scapula_protraction",                                                           \
+      "scapula relative to thorax, ISB Y-X-Z 1st angle: acromion forward positive (rhythm, ribcage)")      \
+    M(X, SCAPULA_LATERAL_ROTATION, "scapula_lateral_rotation",                                                 \
+      "scapula relative to thorax, ISB Y-X-Z 2nd angle negated: upward rotation positive (rhythm, ribcage)") \
+    M(X, SCAPULA_TILT, "scapula_tilt",                                                                         \
+      "scapula relative to thorax, ISB Y-X-Z 3rd angle: posterior tilt positive (rhythm, ribcage)")
+#define SM_CALL_X3_(X, id, name, desc) X(id, name, desc)
+#define SM_GIRDLE_TABLE(X) SM_GIRDLE_LIST(SM_CALL_X3_, X)
+#define SM_ENUM_GIRDLE_(id, name, desc) SM_GIRDLE_##id,
+enum { SM_GIRDLE_TABLE(SM_ENUM_GIRDLE_) SM_NGIRDLE };
+#undef SM_ENUM_GIRDLE_
 
 /* One frame: posture q (rad) with its first and second time derivatives, and the hand load (global frame,
  * force and moment of the environment on the hand, N and N m). The derivatives are used only when the model's
@@ -168,16 +190,7 @@ enum { SM_LIGAMENT_TABLE(SM_ENUM_LIGAMENT_) SM_NLIGAMENT };
     SM_XYZ_(X, GRIP_POSITION, "grip_position", SM_QTY_LENGTH, "grip centre, where the hand load acts")      \
     SM_XYZ_(X, SC_POSITION, "sc_position", SM_QTY_LENGTH, "sternoclavicular joint centre")                  \
     SM_XYZ_(X, AC_POSITION, "ac_position", SM_QTY_LENGTH, "acromioclavicular joint centre")                 \
-    X(CLAVICLE_PROTRACTION, "clavicle_protraction", SM_QTY_ANGLE,                                            \
-      "clavicle relative to thorax, ISB Y-X-Z 1st angle: lateral end forward positive (rhythm)")           \
-    X(CLAVICLE_ELEVATION, "clavicle_elevation", SM_QTY_ANGLE,                                                \
-      "clavicle relative to thorax, ISB Y-X-Z 2nd angle negated: lateral end up positive (rhythm)")        \
-    X(SCAPULA_PROTRACTION, "scapula_protraction", SM_QTY_ANGLE,                                              \
-      "scapula relative to thorax, ISB Y-X-Z 1st angle: acromion forward positive (rhythm, ribcage)")      \
-    X(SCAPULA_LATERAL_ROTATION, "scapula_lateral_rotation", SM_QTY_ANGLE,                                    \
-      "scapula relative to thorax, ISB Y-X-Z 2nd angle negated: upward rotation positive (rhythm, ribcage)") \
-    X(SCAPULA_TILT, "scapula_tilt", SM_QTY_ANGLE,                                                            \
-      "scapula relative to thorax, ISB Y-X-Z 3rd angle: posterior tilt positive (rhythm, ribcage)")        \
+    SM_GIRDLE_LIST(SM_GIRDLE_OUTPUT_ROW_, X)                                                                \
     SM_JOINT_LOADS_(X, SHOULDER, "shoulder", "glenohumeral joint centre")                                  \
     SM_JOINT_LOADS_(X, ELBOW, "elbow", "elbow joint centre")                                               \
     SM_JOINT_LOADS_(X, WRIST, "wrist", "wrist joint centre")                                               \
@@ -208,6 +221,7 @@ enum { SM_LIGAMENT_TABLE(SM_ENUM_LIGAMENT_) SM_NLIGAMENT };
     X(SOLVER_ITERATIONS, "solver_iterations", SM_QTY_COUNT, "interior-point iterations of the frame")       \
     X(EQUILIBRIUM_RESIDUAL, "equilibrium_residual", SM_QTY_FORCE,                                            \
       "|A x - b| with moment rows divided by the upper arm length")
+#define SM_GIRDLE_OUTPUT_ROW_(X, id, name, desc) X(id, name, SM_QTY_ANGLE, desc)
 #define SM_MUSCLE_FORCE_ROW_(X, id, name) X(MUSCLE_##id, "muscle_" name, SM_QTY_FORCE, "tension of the " name " element")
 #define SM_MUSCLE_ACTIVATION_ROW_(X, id, name)                                                               \
     X(ACTIVATION_##id, "activation_" name, SM_QTY_NONE, "tension of the " name " element over its maximum force")
@@ -235,7 +249,10 @@ enum { SM_OUTPUT_TABLE(SM_ENUM_OUT_) SM_NOUT };
 enum { SM_BODY_THORAX = 0, SM_BODY_CLAVICLE, SM_BODY_SCAPULA, SM_BODY_HUMERUS, SM_BODY_FOREARM, SM_BODY_HAND, SM_NBODY };
 /* The articulations of the chain thorax - clavicle - scapula - humerus - forearm: articulation k joins body k
  * and body k + 1. Moment arms are given about each. */
-enum { SM_ARTICULATION_SC = 0, SM_ARTICULATION_AC, SM_ARTICULATION_GH, SM_ARTICULATION_ELBOW, SM_NARTICULATION };
+#define SM_ARTICULATION_TABLE(X) X(SC, "sc") X(AC, "ac") X(GH, "gh") X(ELBOW, "elbow")
+#define SM_ENUM_ARTICULATION_(id, name) SM_ARTICULATION_##id,
+enum { SM_ARTICULATION_TABLE(SM_ENUM_ARTICULATION_) SM_NARTICULATION };
+#undef SM_ENUM_ARTICULATION_
 /* Scapulothoracic contact sites, the six rhythm angles and the most points of a drawn muscle path. */
 enum { SM_CONTACT_SUPERIOR = 0, SM_CONTACT_INFERIOR, SM_NCONTACT };
 #define SM_MAXPATH 32
@@ -299,18 +316,42 @@ typedef struct { SM_GEOMETRY_TABLE(SM_GEOMETRY_MEMBER_) } sm_geometry;
 /* Segments with their own mass (the clavicle and scapula are massless, seed section 2.4.1). */
 enum { SM_SEG_UPPER_ARM = 0, SM_SEG_FOREARM, SM_SEG_HAND, SM_NSEG };
 
-typedef struct {
-    double stature;              /* m */
-    double mass;                 /* kg */
-    int sex;                     /* sm_sex */
-    int side;                    /* sm_side: the left arm is the mirror image of the right */
-    double specific_tension;     /* N/m^2; default 88 N/cm^2 (seed 2.4.2, Wood et al. 1989) */
-    double strength_scale;       /* multiplies every maximum muscle force; default 1 */
-    double stability_multiplier; /* multiplies the glenoid dislocation ratios (seed 2.5.4); default 1 */
-    int dynamics;                /* 1: inertial terms included; 0: static */
-    int ligaments;               /* 1: ligament forces free (>= 0); 0: fixed at 0 (the seed's default) */
-    double gravity;              /* m/s^2, acting along -z; default 9.81 */
-} sm_options;
+/* ---- model options -------------------------------------------------------------------------------------
+ * X(ID, member, type, quantity, default, min, max, items, description): the members of sm_options in this order
+ * (SI units), their defaults (sm_default_options), supported ranges (sm_check_options) and, for an enumeration, its
+ * item names in value order. Sources: specific tension seed 2.4.2, stability multiplier 2.5.4, filter 2.3.2. The
+ * single source of the options of the Python API (shoulder_fmu.model.Options, in table units) and of the FMU's
+ * parameters (the same names). filter_cutoff is for whoever differentiates the posture (the Python analysis with
+ * zero lag, the FMU causally): a frame takes the derivatives as inputs. */
+#define SM_OPTION_TABLE(X)                                                                                  \
+    X(STATURE, stature, double, SM_QTY_LENGTH, 1.755, 1.0, 2.5, NULL,                                       \
+      "body height of the worker (default: the 50th-percentile man of 3DSSPP's NHANES population)")       \
+    X(MASS, mass, double, SM_QTY_MASS, 80.0, 20.0, 300.0, NULL, "body mass of the worker")                 \
+    X(SEX, sex, int, SM_QTY_ENUM, SM_MALE, SM_MALE, SM_FEMALE, "male female",                               \
+      "sex, for the segment parameter regressions")                                                         \
+    X(SIDE, side, int, SM_QTY_ENUM, SM_RIGHT, SM_RIGHT, SM_LEFT, "right left",                              \
+      "arm analysed; the left arm is the mirror image (x -> -x) of the right")                             \
+    X(SPECIFIC_TENSION, specific_tension, double, SM_QTY_STRESS, 88e4, 1e4, 1e7, NULL,                      \
+      "muscle specific tension: maximum force per unit physiological cross-section (88 N/cm2 as in "       \
+      "Dickerson, Chaffin & Hughes 2007, after Wood et al. 1989)")                                          \
+    X(STRENGTH_SCALE, strength_scale, double, SM_QTY_NONE, 1.0, 1e-3, 10.0, NULL,                           \
+      "multiplies every maximum muscle force")                                                              \
+    X(STABILITY_MULTIPLIER, stability_multiplier, double, SM_QTY_NONE, 1.0, 1e-3, 5.0, NULL,                \
+      "multiplier of the glenoid dislocation ratios of Lippitt & Matsen 1993")                              \
+    X(DYNAMICS, dynamics, int, SM_QTY_FLAG, 1, 0, 1, NULL,                                                  \
+      "include the inertial terms, from the posture's velocities and accelerations")                       \
+    X(LIGAMENTS, ligaments, int, SM_QTY_FLAG, 0, 0, 1, NULL,                                                \
+      "let the ligaments carry load (tension >= 0); off, their forces are fixed at 0 (the seed's default)") \
+    X(GRAVITY, gravity, double, SM_QTY_ACCEL, 9.81, 0.0, 20.0, NULL, "gravitational acceleration, along -z") \
+    X(FILTER_CUTOFF, filter_cutoff, double, SM_QTY_FREQ, 6.0, 0.0, 1e3, NULL,                               \
+      "cut-off of the 2nd-order Butterworth low-pass the posture is differentiated through (6 Hz as in "    \
+      "Dickerson, Chaffin & Hughes 2007; zero-lag over a recording, causal in the FMU); 0: no filter")
+#define SM_OPTION_MEMBER_(id, member, type, qty, def, lo, hi, items, desc) type member;
+typedef struct { SM_OPTION_TABLE(SM_OPTION_MEMBER_) } sm_options;
+#undef SM_OPTION_MEMBER_
+#define SM_ENUM_OPTION_(id, member, type, qty, def, lo, hi, items, desc) SM_OPT_##id,
+enum { SM_OPTION_TABLE(SM_ENUM_OPTION_) SM_NOPTION };
+#undef SM_ENUM_OPTION_
 
 /* Body segment parameters after scaling to the subject, segment frame ISB (y along the segment, proximal). */
 typedef struct {
@@ -324,6 +365,25 @@ typedef struct sm_model sm_model;
 typedef struct sm_data sm_data;
 
 SM_API void sm_default_options(sm_options* opt);
+/* The range check of sm_model_create, without making a model: SM_OK, or SM_ERROR with one line in err naming the
+ * option, its value and its supported range in table units. */
+SM_API sm_status sm_check_options(const sm_options* opt, char* err, size_t errlen);
+/* The option table (for bindings and the FMU): per option its name (the sm_options member), type (0 double,
+ * 1 int), quantity, default, supported range, enumeration items (space-separated, NULL if none) and description;
+ * sm_option_get/set read and write an option by index (an int option takes the value truncated, a flag 1 for any
+ * value but 0). */
+SM_API int sm_option_count(void);
+SM_API const char* sm_option_name(int i);
+SM_API int sm_option_type(int i);
+SM_API int sm_option_quantity(int i);
+SM_API double sm_option_default(int i);
+SM_API double sm_option_min(int i);
+SM_API double sm_option_max(int i);
+SM_API const char* sm_option_items(int i);
+SM_API const char* sm_option_description(int i);
+SM_API size_t sm_options_size(void);
+SM_API double sm_option_get(const sm_options* opt, int i);
+SM_API void sm_option_set(sm_options* opt, int i, double value);
 
 /* Validates the options and scales the model to the subject. On error *out is NULL and err holds one line. */
 SM_API sm_status sm_model_create(const sm_options* opt, sm_model** out, char* err, size_t errlen);
@@ -352,6 +412,9 @@ SM_API sm_status sm_run(const sm_model* m, sm_data* d, int n, const sm_input* in
  * sm_frame_solution takes a solution x of that problem and writes the frame's outputs like sm_step.
  * capacity_exceeded: 1 when the bounded problem had no solution and x solves the relaxed one. */
 SM_API int sm_problem_unknowns(void);  /* SM_NX */
+/* The output that reports unknown i (SM_OUT_*; -1 outside): the tensions as they are, the contact forces as the force
+ * of the distal body on the proximal one (minus the unknowns), the stability coefficients split canonically. */
+SM_API int sm_problem_unknown_output(int i);
 /* Lippitt & Matsen (1993) dislocation ratio (shear / compression) of stability direction i (0 superior, 45 deg
  * steps toward anterior; docs/force.md), before the stability multiplier. */
 SM_API double sm_dislocation_ratio(int direction);
@@ -396,6 +459,19 @@ SM_API const char* sm_output_name(int i);
 SM_API int sm_output_quantity(int i);
 SM_API const char* sm_output_description(int i);
 SM_API const char* sm_version(void);
+/* The quantity table (SM_QUANTITY_TABLE; the name is the ID: "ANGLE" for SM_QTY_ANGLE; base: 0 kg, 1 m, 2 s, 3 rad)
+ * and the names of the girdle angles (SM_GIRDLE_*) and articulations (SM_ARTICULATION_*). */
+SM_API int sm_quantity_count(void);
+SM_API const char* sm_quantity_name(int q);
+SM_API const char* sm_quantity_unit(int q);
+SM_API const char* sm_quantity_table_unit(int q);
+SM_API const char* sm_quantity_suffix(int q);
+SM_API double sm_quantity_factor(int q);
+SM_API const char* sm_quantity_fmi_type(int q);
+SM_API int sm_quantity_base_exponent(int q, int base);
+SM_API int sm_quantity_integer(int q);
+SM_API const char* sm_girdle_name(int i);
+SM_API const char* sm_articulation_name(int i);
 
 /* ---- rotation conventions (docs/conventions.md) --------------------------------------------------------
  * R is a row-major 3x3 matrix. */
@@ -423,13 +499,16 @@ SM_API void sm_matrix_to_angles(int sequence, const double R[9], const double* h
 #define SM_IPM_MAXM 24
 #define SM_IPM_INF 1e20
 
-typedef enum {
-    SM_IPM_CONVERGED = 0,  /* the three tolerances are met */
-    SM_IPM_MAX_ITER = 1,   /* iteration limit: x is the last iterate */
-    SM_IPM_INFEASIBLE = 2, /* certified: no x satisfies A x = b within the bounds (x: the last iterate) */
-    SM_IPM_NUMERICAL = 3,  /* the Newton systems could not be solved accurately (x: the last good iterate) */
-    SM_IPM_BAD_INPUT = 4   /* sizes, NaN/inf in A, b or cost, lo > hi, a negative cost, a zero row of A */
-} sm_ipm_status;
+/* X(ID, name, description) */
+#define SM_IPM_STATUS_TABLE(X)                                                                              \
+    X(CONVERGED, "converged", "the three tolerances are met")                                               \
+    X(MAX_ITER, "max_iter", "iteration limit: x is the last iterate")                                       \
+    X(INFEASIBLE, "infeasible", "certified: no x satisfies A x = b within the bounds (x: the last iterate)") \
+    X(NUMERICAL, "numerical", "the Newton systems could not be solved accurately (x: the last good iterate)") \
+    X(BAD_INPUT, "bad_input", "sizes, NaN/inf in A, b or cost, lo > hi, a negative cost, a zero row of A")
+#define SM_ENUM_IPM_STATUS_(id, name, desc) SM_IPM_##id,
+typedef enum { SM_IPM_STATUS_TABLE(SM_ENUM_IPM_STATUS_) SM_IPM_NSTATUS } sm_ipm_status;
+#undef SM_ENUM_IPM_STATUS_
 
 typedef struct {
     int max_iter;      /* default 100 */
@@ -455,6 +534,9 @@ typedef struct sm_ipm_work sm_ipm_work; /* flat, sm_ipm_work_size() bytes, align
                                           * before its first use (calloc or memset) */
 
 SM_API void sm_ipm_default_settings(sm_ipm_settings* settings);
+SM_API const char* sm_ipm_status_name(int status); /* SM_IPM_STATUS_TABLE's name; NULL outside */
+SM_API int sm_ipm_max_unknowns(void);              /* SM_IPM_MAXN */
+SM_API int sm_ipm_max_equations(void);             /* SM_IPM_MAXM */
 SM_API size_t sm_ipm_work_size(void);
 /* Solves the problem above. x (n) receives the solution, always finite; with settings->warm_start it holds
  * the starting guess on entry. settings may be NULL (defaults). Returns info->status. */

@@ -218,6 +218,18 @@ static void canonical_coefficients(const sm_model* m, double compression, double
     c[(edge + 1) % SM_NSTABILITY] += compression * t * w;
 }
 
+int sm_problem_unknown_output(int i) {
+    static const struct { int unknown, output; } GROUPS[] = {
+        {SM_X_MUSCLE, SM_OUT_MUSCLE_BICEPS_1}, {SM_X_LIGAMENT, SM_OUT_LIGAMENT_CORACOHUMERAL},
+        {SM_X_SC, SM_OUT_SC_FORCE_X}, {SM_X_AC, SM_OUT_AC_FORCE_X}, {SM_X_GH, SM_OUT_GH_FORCE_X},
+        {SM_X_SCAPULOTHORACIC, SM_OUT_SCAPULOTHORACIC_SUPERIOR}, {SM_X_STABILITY, SM_OUT_STABILITY_COEFFICIENT_1},
+        {SM_X_SC_MOMENT, SM_OUT_SC_AXIAL_MOMENT}, {SM_NX, -1}};
+    if (i < 0 || i >= SM_NX) return -1;
+    int g = 0;
+    while (i >= GROUPS[g + 1].unknown) g++;
+    return GROUPS[g].output + (i - GROUPS[g].unknown);
+}
+
 void sm_force_outputs(const sm_model* m, const sm_data* d, double* out) {
     const int left = m->opt.side == SM_LEFT;
     const double* x = d->x;

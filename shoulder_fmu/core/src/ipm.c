@@ -42,6 +42,13 @@ void sm_ipm_default_settings(sm_ipm_settings* s) {
 
 size_t sm_ipm_work_size(void) { return sizeof(sm_ipm_work); }
 
+#define SM_IPM_STATUS_NAME_(id, name, desc) name,
+static const char* const STATUS_NAMES[SM_IPM_NSTATUS] = {SM_IPM_STATUS_TABLE(SM_IPM_STATUS_NAME_)};
+#undef SM_IPM_STATUS_NAME_
+const char* sm_ipm_status_name(int status) { return status >= 0 && status < SM_IPM_NSTATUS ? STATUS_NAMES[status] : NULL; }
+int sm_ipm_max_unknowns(void) { return SM_IPM_MAXN; }
+int sm_ipm_max_equations(void) { return SM_IPM_MAXM; }
+
 static int fail(sm_ipm_info* info, int status, const char* fmt, ...)
 #ifdef __GNUC__
     __attribute__((format(printf, 3, 4)))

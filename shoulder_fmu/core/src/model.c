@@ -29,47 +29,117 @@ int sm_problem_unknowns(void) { return SM_NX; }
 int sm_input_doubles(void) { return SM_NINPUT_DOUBLES; }
 int sm_problem_equations(void) { return SM_NEQ; }
 
-/* ---- model --------------------------------------------------------------------------------------------- */
-void sm_default_options(sm_options* o) {
-    memset(o, 0, sizeof *o);
-    o->stature = 1.755; /* 50th-percentile male (SPEC 4.1) */
-    o->mass = 80.0;
-    o->sex = SM_MALE;
-    o->side = SM_RIGHT;
-    o->specific_tension = 88e4; /* 88 N/cm^2, seed 2.4.2 */
-    o->strength_scale = 1.0;
-    o->stability_multiplier = 1.0;
-    o->dynamics = 1;
-    o->ligaments = 0;
-    o->gravity = 9.81;
+/* ---- quantities, girdle angles, articulations ----------------------------------------------------------- */
+typedef struct {
+    const char *name, *unit, *table_unit, *suffix;
+    double factor;
+    const char* fmi_type;
+    int base[4], integer;
+} quantity_info;
+#define SM_QUANTITY_ROW_(id, unit, table_unit, suffix, factor, fmi_type, kg, m, s, rad, integer) \
+    {#id, unit, table_unit, suffix, factor, fmi_type, {kg, m, s, rad}, integer},
+static const quantity_info QUANTITIES[SM_NQUANTITY] = {SM_QUANTITY_TABLE(SM_QUANTITY_ROW_)};
+#undef SM_QUANTITY_ROW_
+#define SM_NAME_OF_3_(id, name, desc) name,
+#define SM_NAME_OF_2_(id, name) name,
+static const char* const GIRDLE_NAMES[SM_NGIRDLE] = {SM_GIRDLE_TABLE(SM_NAME_OF_3_)};
+static const char* const ARTICULATION_NAMES[SM_NARTICULATION] = {SM_ARTICULATION_TABLE(SM_NAME_OF_2_)};
+
+static int is_quantity(int q) { return q >= 0 && q < SM_NQUANTITY; }
+int sm_quantity_count(void) { return SM_NQUANTITY; }
+const char* sm_quantity_name(int q) { return is_quantity(q) ? QUANTITIES[q].name : NULL; }
+const char* sm_quantity_unit(int q) { return is_quantity(q) ? QUANTITIES[q].unit : NULL; }
+const char* sm_quantity_table_unit(int q) { return is_quantity(q) ? QUANTITIES[q].table_unit : NULL; }
+const char* sm_quantity_suffix(int q) { return is_quantity(q) ? QUANTITIES[q].suffix : NULL; }
+double sm_quantity_factor(int q) { return is_quantity(q) ? QUANTITIES[q].factor : 0.0; }
+const char* sm_quantity_fmi_type(int q) { return is_quantity(q) ? QUANTITIES[q].fmi_type : NULL; }
+int sm_quantity_base_exponent(int q, int base) {
+    return is_quantity(q) && base >= 0 && base < 4 ? QUANTITIES[q].base[base] : 0;
+}
+int sm_quantity_integer(int q) { return is_quantity(q) ? QUANTITIES[q].integer : 0; }
+const char* sm_girdle_name(int i) { return i >= 0 && i < SM_NGIRDLE ? GIRDLE_NAMES[i] : NULL; }
+const char* sm_articulation_name(int i) { return i >= 0 && i < SM_NARTICULATION ? ARTICULATION_NAMES[i] : NULL; }
+
+/* ---- options ------------------------------------------------------------------------------------------- */
+typedef struct {
+    const char* name;
+    size_t offset;
+    int type, quantity;
+    double def, min, max;
+    const char *items, *description;
+} option_info;
+#define SM_OPTION_TYPE_double 0
+#define SM_OPTION_TYPE_int 1
+#define SM_OPTION_ROW_(id, member, type, qty, def, lo, hi, items, desc) \
+    {#member, offsetof(sm_options, member), SM_OPTION_TYPE_##type, qty, def, lo, hi, items, desc},
+static const option_info OPTIONS[SM_NOPTION] = {SM_OPTION_TABLE(SM_OPTION_ROW_)};
+#undef SM_OPTION_ROW_
+
+static int is_option(int i) { return i >= 0 && i < SM_NOPTION; }
+int sm_option_count(void) { return SM_NOPTION; }
+const char* sm_option_name(int i) { return is_option(i) ? OPTIONS[i].name : NULL; }
+int sm_option_type(int i) { return is_option(i) ? OPTIONS[i].type : -1; }
+int sm_option_quantity(int i) { return is_option(i) ? OPTIONS[i].quantity : -1; }
+double sm_option_default(int i) { return is_option(i) ? OPTIONS[i].def : 0.0; }
+double sm_option_min(int i) { return is_option(i) ? OPTIONS[i].min : 0.0; }
+double sm_option_max(int i) { return is_option(i) ? OPTIONS[i].max : 0.0; }
+const char* sm_option_items(int i) { return is_option(i) ? OPTIONS[i].items : NULL; }
+const char* sm_option_description(int i) { return is_option(i) ? OPTIONS[i].description : NULL; }
+size_t sm_options_size(void) { return sizeof(sm_options); }
+
+double sm_option_get(const sm_options* o, int i) {
+    if (!is_option(i)) return 0.0;
+    const char* at = (const char*)o + OPTIONS[i].offset;
+    return OPTIONS[i].type == SM_OPTION_TYPE_int ? *(const int*)at : *(const double*)at;
 }
 
-static int out_of(double v, double lo, double hi) { return !isfinite(v) || v < lo || v > hi; }
+void sm_option_set(sm_options* o, int i, double v) {
+    if (!is_option(i)) return;
+    char* at = (char*)o + OPTIONS[i].offset;
+    if (OPTIONS[i].type == SM_OPTION_TYPE_double) *(double*)at = v;
+    else *(int*)at = OPTIONS[i].quantity == SM_QTY_FLAG ? v != 0.0 : (int)v;
+}
 
-static sm_status check_options(const sm_options* o, char* err, size_t n) {
-    if (out_of(o->stature, 1.0, 2.5)) {
-        snprintf(err, n, "stature = %g m is outside the supported range 1.0-2.5 m%s", o->stature,
-                 isfinite(o->stature) && o->stature > 100 ? " (it looks like centimetres: give metres)" : "");
+void sm_default_options(sm_options* o) {
+    memset(o, 0, sizeof *o);
+    for (int i = 0; i < SM_NOPTION; i++) sm_option_set(o, i, OPTIONS[i].def);
+}
+
+/* "0 (male) or 1 (female)" for the items "male female" */
+static void describe_items(const char* items, char* out, size_t n) {
+    size_t used = 0;
+    out[0] = '\0';
+    for (int value = 0; *items && used < n; value++) {
+        const size_t len = strcspn(items, " ");
+        const int more = items[len] != '\0';
+        const int w = snprintf(out + used, n - used, "%s%d (%.*s)", value == 0 ? "" : more ? ", " : " or ", value,
+                               (int)len, items);
+        used += w > 0 ? (size_t)w : 0;
+        items += len + more;
+    }
+}
+
+sm_status sm_check_options(const sm_options* o, char* err, size_t n) {
+    char scratch[8];
+    if (!err || n == 0) { err = scratch; n = sizeof scratch; }
+    err[0] = '\0';
+    for (int i = 0; i < SM_NOPTION; i++) {
+        const option_info* x = &OPTIONS[i];
+        const double v = sm_option_get(o, i);
+        if (isfinite(v) && v >= x->min && v <= x->max) continue;
+        if (x->type == SM_OPTION_TYPE_int) {
+            char expected[128] = "0 or 1";
+            if (x->items) describe_items(x->items, expected, sizeof expected);
+            snprintf(err, n, "%s = %d: expected %s", x->name, (int)v, expected);
+            return SM_ERROR;
+        }
+        const quantity_info* q = &QUANTITIES[x->quantity];
+        const char* space = q->table_unit[0] ? " " : "";
+        snprintf(err, n, "%s = %g%s%s is outside the supported range %g-%g%s%s%s", x->name, v * q->factor, space,
+                 q->table_unit, x->min * q->factor, x->max * q->factor, space, q->table_unit,
+                 i == SM_OPT_STATURE && isfinite(v) && v > 100 ? " (it looks like centimetres: give metres)" : "");
         return SM_ERROR;
     }
-    if (out_of(o->mass, 20.0, 300.0)) {
-        snprintf(err, n, "mass = %g kg is outside the supported range 20-300 kg", o->mass);
-        return SM_ERROR;
-    }
-    if (o->sex != SM_MALE && o->sex != SM_FEMALE) { snprintf(err, n, "sex = %d: expected 0 (male) or 1 (female)", o->sex); return SM_ERROR; }
-    if (o->side != SM_RIGHT && o->side != SM_LEFT) { snprintf(err, n, "side = %d: expected 0 (right) or 1 (left)", o->side); return SM_ERROR; }
-    if (out_of(o->specific_tension, 1e4, 1e7)) {
-        snprintf(err, n, "specific_tension = %g Pa is outside 1e4-1e7 Pa (1-1000 N/cm^2)", o->specific_tension);
-        return SM_ERROR;
-    }
-    if (out_of(o->strength_scale, 1e-3, 10.0)) { snprintf(err, n, "strength_scale = %g is outside 0.001-10", o->strength_scale); return SM_ERROR; }
-    if (out_of(o->stability_multiplier, 1e-3, 5.0)) {
-        snprintf(err, n, "stability_multiplier = %g is outside 0.001-5", o->stability_multiplier);
-        return SM_ERROR;
-    }
-    if (o->dynamics != 0 && o->dynamics != 1) { snprintf(err, n, "dynamics = %d: expected 0 or 1", o->dynamics); return SM_ERROR; }
-    if (o->ligaments != 0 && o->ligaments != 1) { snprintf(err, n, "ligaments = %d: expected 0 or 1", o->ligaments); return SM_ERROR; }
-    if (out_of(o->gravity, 0.0, 20.0)) { snprintf(err, n, "gravity = %g m/s^2 is outside 0-20 m/s^2", o->gravity); return SM_ERROR; }
     return SM_OK;
 }
 
@@ -78,7 +148,7 @@ sm_status sm_model_create(const sm_options* opt, sm_model** out, char* err, size
     if (!err || errlen == 0) { err = scratch; errlen = sizeof scratch; }
     err[0] = '\0';
     *out = NULL;
-    if (check_options(opt, err, errlen) != SM_OK) return SM_ERROR;
+    if (sm_check_options(opt, err, errlen) != SM_OK) return SM_ERROR;
     sm_model* m = calloc(1, sizeof *m);
     if (!m) { snprintf(err, errlen, "out of memory"); return SM_ERROR; }
     m->opt = *opt;
@@ -124,9 +194,6 @@ static void mirror_force(double v[3]) { v[0] = -v[0]; }
 static void mirror_moment(double v[3]) { v[1] = -v[1]; v[2] = -v[2]; }
 
 sm_status sm_check_input(const sm_model* m, sm_data* d, const sm_input* in) {
-    static const char* const GIRDLE_NAMES[SM_NGIRDLE] = {"clavicle_protraction", "clavicle_elevation",
-                                                        "scapula_protraction", "scapula_lateral_rotation",
-                                                        "scapula_tilt"};
     const double* v = (const double*)in;
     const int girdle_at = (int)offsetof(sm_input, girdle) / (int)sizeof(double);
     for (int i = 0; i < SM_NINPUT_DOUBLES; i++) {
@@ -157,8 +224,8 @@ sm_status sm_check_input(const sm_model* m, sm_data* d, const sm_input* in) {
     }
     for (int i = 0; i < SM_NIN; i++) {
         if (v[i] < INPUTS[i].min || v[i] > INPUTS[i].max) {
-            const double s = INPUTS[i].quantity == SM_QTY_ANGLE ? 180.0 / SM_PI : 1.0;
-            const char* u = INPUTS[i].quantity == SM_QTY_ANGLE ? "deg" : (INPUTS[i].quantity == SM_QTY_FORCE ? "N" : "N m");
+            const double s = QUANTITIES[INPUTS[i].quantity].factor;
+            const char* u = QUANTITIES[INPUTS[i].quantity].table_unit;
             sm_report(d, SM_DISCARD, "input %s = %g %s is outside the supported range [%g, %g] %s", INPUTS[i].name,
                       v[i] * s, u, INPUTS[i].min * s, INPUTS[i].max * s, u);
             return SM_DISCARD;
