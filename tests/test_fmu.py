@@ -360,6 +360,16 @@ OPTION_CHANGES = {
 }
 
 
+def test_fmu_start_values_are_the_python_api_defaults_which_are_the_papers(description):
+    # 88 N/cm^2 and the 6 Hz low-pass: Dickerson, Chaffin & Hughes (2007) 2.4.2 and 2.3.2
+    assert Options() == Options(side="right", dynamics=True, specific_tension_N_per_cm2=88.0, strength_scale=1.0,
+                                stability_multiplier=1.0, ligaments=False, gravity_mps2=9.81, filter_cutoff_hz=6.0)
+    starts = {v.name: {"true": 1.0, "false": 0.0}.get(v.start, v.start) for v in description.modelVariables
+              if v.causality == "parameter"}
+    expected = start_values(sf.Subject.percentile("50M"), Options())
+    assert {name: float(value) for name, value in starts.items()} == {name: float(v) for name, v in expected.items()}
+
+
 def test_every_core_option_is_a_subject_field_or_an_option_and_has_a_change_below():
     assert set(SUBJECT_OPTIONS) | set(OPTION_FIELDS.values()) == set(CORE_OPTIONS) == set(OPTION_CHANGES)
     assert set(OPTION_FIELDS) | {"solver"} == {f.name for f in dataclasses.fields(Options)}
