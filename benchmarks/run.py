@@ -126,11 +126,12 @@ def batch_throughput(n_tasks: int, frames: int, repeats: int) -> tuple[dict[str,
     import pandas as pd
 
     from shoulder_fmu.analysis import run_inputs
-    from shoulder_fmu.batch import _prepare_task, run_batch
+    from shoulder_fmu.batch import run_batch
+    from shoulder_fmu.batch.prepare import prepare_tasks
 
     cores = os.cpu_count() or 1
     tasks, subjects = _batch_job(n_tasks, frames)
-    prepared = [p for t in tasks for p in _prepare_task(t, Options())]  # a task file may hold several tasks
+    prepared = [p for t in tasks for p in prepare_tasks(t, Options())]  # a task file may hold several tasks
     ways = {
         "native core alone, 1 process": None,  # what the batch computes, without it: run_inputs for every run
         "local, 1 process": {"workers": 1},
@@ -178,6 +179,8 @@ def batch_stages(n_tasks: int, frames: int, repeats: int = 3) -> dict[str, float
     the summary and the Parquet file's bytes), per result on the client (the atomic write with its two fsyncs)."""
     from shoulder_fmu import batch
     from shoulder_fmu.analysis import run_inputs
+    from shoulder_fmu.batch.prepare import prepare_tasks
+    from shoulder_fmu.batch.results import write_result
 
     tasks, subjects = _batch_job(n_tasks, frames)
     stages: dict[str, list[float]] = {"prepare, per task (client)": [], "core, per run (worker)": [],
@@ -187,7 +190,7 @@ def batch_stages(n_tasks: int, frames: int, repeats: int = 3) -> dict[str, float
     with tempfile.TemporaryDirectory() as scratch:
         for r in range(repeats):
             start = time.perf_counter()
-            prepared = [p for t in tasks for p in batch._prepare_task(t, Options())]
+            prepared = [p for t in tasks for p in prepare_tasks(t, Options())]
             stages[names[0]].append((time.perf_counter() - start) / len(tasks))
             core = encode = write = 0.0
             for p in prepared:
@@ -197,7 +200,7 @@ def batch_stages(n_tasks: int, frames: int, repeats: int = 3) -> dict[str, float
                     t1 = time.perf_counter()
                     data = batch.result_bytes(p.time, out, {"key": "", "summary": batch.summarize(out, p.time)})
                     t2 = time.perf_counter()
-                    batch.atomic_write_bytes(data, batch.result_path(pathlib.Path(scratch) / str(r), p.spec.id, s.id))
+                    write_result(pathlib.Path(scratch) / str(r), p.spec.id, s.id, data)
                     t3 = time.perf_counter()
                     core, encode, write = core + t1 - t0, encode + t2 - t1, write + t3 - t2
             runs = len(tasks) * len(subjects)
@@ -211,9 +214,9 @@ def _first_pool_seconds(workers: int) -> float:
     has imported the package (the forkserver starts and imports it too): what one ``shoulder-fmu batch`` pays once."""
     import subprocess
 
-    code = ("import time; from shoulder_fmu import batch\n"
+    code = ("import time; from shoulder_fmu.batch.executors import LocalExecutor\n"
             "if __name__ == '__main__':\n"
-            f"    s = time.perf_counter(); e = batch._LocalExecutor({workers}); e.start()\n"
+            f"    s = time.perf_counter(); e = LocalExecutor({workers}); e.start()\n"
             f"    [f.result() for f in [e._pool.submit(eval, '0') for _ in range({workers})]]\n"
             "    print(time.perf_counter() - s); e.close()\n")
     with tempfile.TemporaryDirectory() as folder:
@@ -226,12 +229,12 @@ def _first_pool_seconds(workers: int) -> float:
 def _warm_pool_seconds(workers: int, repeats: int = 5) -> float:
     """Median seconds to start ``workers`` worker processes from this process's running forkserver and get an answer
     from each, then shut them down: what every local run_batch call pays."""
-    from shoulder_fmu import batch
+    from shoulder_fmu.batch.executors import LocalExecutor
 
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
-        executor = batch._LocalExecutor(workers)
+        executor = LocalExecutor(workers)
         executor.start()
         [f.result() for f in [executor._pool.submit(eval, "0") for _ in range(workers)]]
         executor.close()

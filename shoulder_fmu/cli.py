@@ -1,4 +1,5 @@
-"""The ``shoulder-fmu`` command line. Errors in the input give one line on stderr and exit code 2."""
+"""The ``shoulder-fmu`` command line. Errors give one line on stderr; the exit code follows the error's type: 2 for
+bad input (InputError), 1 for any other failure (``exit_code``)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import warnings
 
 import pandas as pd
 
-from shoulder_fmu.errors import InputError, InputWarning
+from shoulder_fmu.errors import BatchError, InputError, InputWarning
 from shoulder_fmu.model import SOLVERS, Options
 from shoulder_fmu.progress import Progress
 from shoulder_fmu.subject import PERCENTILES, Subject
@@ -18,6 +19,12 @@ from shoulder_fmu.writers import TableWriter, write_table
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
 #: The model options' defaults (the core's, shoulder_fmu.model.Options).
 DEFAULTS = Options()
+
+
+def exit_code(error: type[BaseException]) -> int:
+    """The exit code of an error of this type: 2 for bad input, 1 for the others (a batch that could not run, a
+    run lost with its worker, an error in shoulder-fmu itself)."""
+    return EXIT_BAD_INPUT if issubclass(error, InputError) else EXIT_FAILURE
 
 
 def _add_subject_options(p: argparse.ArgumentParser) -> None:
@@ -385,9 +392,10 @@ def _check_workers(args) -> None:
         raise InputError(f"{args.workers}: expected at least 1 worker process", field="--workers")
 
 
-def _batch_failures(index: pd.DataFrame, where: str) -> int:
-    """Print the failed runs (one line each, the first 20) and return the exit code of the batch."""
-    failed = index[index.status != "ok"]
+def _batch_failures(result, where: str) -> int:
+    """Print the failed runs of a ``BatchResult`` (one line per task and error, the first 20) and return the exit
+    code of the batch: 1 if a run failed for another reason than its input, else 2 (``exit_code``)."""
+    failed = result.index[result.index.status != "ok"]
     if len(failed) == 0:
         return EXIT_OK
     groups = list(failed.groupby(["task", "error"], sort=False).subject)
@@ -396,8 +404,8 @@ def _batch_failures(index: pd.DataFrame, where: str) -> int:
         print(f"shoulder-fmu: failed: task {task}, {who}: {error}", file=sys.stderr)
     if len(groups) > 20:
         print(f"shoulder-fmu: ... and {len(groups) - 20} more failures ({where})", file=sys.stderr)
-    crashed = failed.error.str.contains("the worker failed|worker process died", regex=True)
-    return EXIT_FAILURE if crashed.any() else EXIT_BAD_INPUT
+    codes = {exit_code(error) for error in result.error_types.values()}
+    return EXIT_FAILURE if EXIT_FAILURE in codes else EXIT_BAD_INPUT
 
 
 #: The batch's model options that a job file may set, with the CLI's defaults (a CLI value that differs wins).
@@ -409,7 +417,7 @@ _JOB_DEFAULTS = {"side": None, "static": not DEFAULTS.dynamics, "specific_tensio
 def cmd_batch(args) -> int:
     import dataclasses
 
-    from shoulder_fmu.batch import BatchError, collect_tasks, parse_subjects, read_job_file, run_batch, unique_runs
+    from shoulder_fmu.batch import collect_tasks, parse_subjects, read_job_file, run_batch, unique_runs
     from shoulder_fmu.run_summary import batch_lines
 
     _check_workers(args)
@@ -432,12 +440,8 @@ def cmd_batch(args) -> int:
                           ignore_extra_columns=args.ignore_extra_columns, subject_prefix=args.subject_prefix)
     options = dataclasses.replace(_options(args), strength_scale=args.strength_scale)
     subjects = unique_runs(subjects)  # the job file's and the command line's together
-    try:
-        result = run_batch(tasks, subjects, options, args.output, workers=args.workers, scheduler=args.scheduler,
-                           progress=not args.no_progress, connect_timeout_s=args.connect_timeout)
-    except BatchError as exc:
-        print(f"shoulder-fmu: error: {exc}", file=sys.stderr)
-        return EXIT_FAILURE
+    result = run_batch(tasks, subjects, options, args.output, workers=args.workers, scheduler=args.scheduler,
+                       progress=not args.no_progress, connect_timeout_s=args.connect_timeout)
     n = result.counts()
     where = {"local": " on local processes", "dask": f" on Dask {args.scheduler}"}.get(result.executor, "")
     print(f"{n['runs']} runs ({len(tasks)} tasks x {len(subjects) or 'own'} subjects): {n['ok'] - n['reused']} done, "
@@ -446,7 +450,7 @@ def cmd_batch(args) -> int:
           f"and {args.output / 'index.csv'}")
     for line in batch_lines(result.index):
         print(f"  {line}")
-    return _batch_failures(result.index, str(args.output / "index.csv"))
+    return _batch_failures(result, str(args.output / "index.csv"))
 
 
 def _population_model(args):
@@ -482,21 +486,16 @@ def cmd_population(args) -> int:
 
 
 def cmd_capable(args) -> int:
-    from shoulder_fmu.batch import BatchError
     from shoulder_fmu.population import capability
 
     _check_workers(args)
     read = _read_input(args)
     from shoulder_fmu.task import task_side
 
-    try:
-        result = capability(read.task, args.population, args.threshold or [50.0], args.seed,
-                            _options(args, task_side(read.task)), _population_model(args), args.confidence,
-                            output=args.results, workers=args.workers, scheduler=args.scheduler,
-                            progress=not args.no_progress, connect_timeout_s=args.connect_timeout)
-    except BatchError as exc:
-        print(f"shoulder-fmu: error: {exc}", file=sys.stderr)
-        return EXIT_FAILURE
+    result = capability(read.task, args.population, args.threshold or [50.0], args.seed,
+                        _options(args, task_side(read.task)), _population_model(args), args.confidence,
+                        output=args.results, workers=args.workers, scheduler=args.scheduler,
+                        progress=not args.no_progress, connect_timeout_s=args.connect_timeout)
     w = result.workers
     print(f"{args.task}: {len(w)} workers ({(w.sex == 'female').sum()} female, {(w.sex == 'male').sum()} male), seed "
           f"{args.seed}; capable = every muscle below the threshold and the GH force inside the stability cone at every frame")
@@ -723,9 +722,9 @@ def main(argv: list[str] | None = None) -> int:
         with warnings.catch_warnings():
             warnings.showwarning = _print_input_warning
             return args.func(args)
-    except InputError as exc:
+    except (InputError, BatchError) as exc:
         print(f"shoulder-fmu: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return exit_code(type(exc))
     except KeyboardInterrupt:
         print("shoulder-fmu: interrupted", file=sys.stderr)
         return 130

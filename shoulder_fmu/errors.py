@@ -1,5 +1,7 @@
-"""The one exception users see for bad input: it names the source (file, row or field) and what was expected, and
-the warning for input that is read but looks doubtful (the CLI prints it as a ``warning:`` line)."""
+"""The exceptions users see: bad input (it names the source, file, row or field, and what was expected), work that
+could not be done for another reason (a batch without its cluster, a run lost with its worker), and the warning for
+input that is read but looks doubtful (the CLI prints it as a ``warning:`` line). The CLI's exit code follows the
+type: 2 for InputError, 1 for the others (docs/batch.md)."""
 
 
 class InputError(ValueError):
@@ -14,6 +16,16 @@ class InputError(ValueError):
             part for part in (source, f"line {line}" if line is not None else None, f"field {field}" if field else None) if part
         )
         super().__init__(f"{where}: {message}" if where else message)
+
+
+class BatchError(RuntimeError):
+    """A batch that could not run at all: no scheduler at the address, a cluster without workers or with another
+    shoulder_fmu version."""
+
+
+class WorkerError(RuntimeError):
+    """A run lost with its worker, whatever its input: the worker's call raised (a Dask ``KilledWorker``, say) or
+    its process died more often than the pool is restarted. The batch's other runs go on."""
 
 
 class InputWarning(UserWarning):

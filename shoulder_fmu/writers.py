@@ -1,6 +1,7 @@
 """Table files written a part at a time (docs/streaming.md): a result or task table as Parquet (a row group per
 part), CSV (appended) or OpenSim .sto/.mot (tab-separated, its ``nRows`` rewritten at the end), so that a long
-recording's results are never in memory whole.
+recording's results are never in memory whole; and the one atomic writer of every other file (``write_atomically``:
+reports, pictures, a batch's results and index).
 
     >>> with TableWriter("results.parquet") as out:
     ...     for part in analyze_chunks(parts, subject):
@@ -16,6 +17,8 @@ from __future__ import annotations
 
 import os
 import pathlib
+import uuid
+from typing import Callable
 
 import numpy as np
 import pandas as pd
@@ -69,12 +72,7 @@ class TableWriter:
         if self._file is None:
             return
         self._file.close(metadata)
-        if self.durable:
-            with self.partial.open("rb") as f:
-                os.fsync(f.fileno())
-        self.partial.replace(self.path)
-        if self.durable:
-            fsync_folder(self.path.parent)
+        move_into_place(self.partial, self.path, self.durable)
 
     def discard(self) -> None:
         """Stop, and leave nothing behind."""
@@ -94,6 +92,44 @@ class TableWriter:
         else:
             self.discard()
         return False
+
+
+def hidden_temporary(path: pathlib.Path) -> pathlib.Path:
+    """A unique name beside ``path`` to write under until the file is complete: hidden (``.NAME.RANDOM.tmp``:
+    dataset readers and globs skip names starting with '.')."""
+    return path.with_name(f".{path.name}.{uuid.uuid4().hex[:8]}.tmp")
+
+
+def write_atomically(path: str | pathlib.Path, write: Callable[[pathlib.Path], object],
+                     durable: bool = False) -> pathlib.Path:
+    """Call ``write(temporary_path)`` (``hidden_temporary``), then rename the file over ``path``, so that ``path``
+    is either absent (or its previous version) or complete, and a failure leaves no temporary file. ``durable``:
+    the file flushed to disk before the rename and the rename after it (a crash of the machine cannot leave a
+    truncated file either). Returns ``path``."""
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = hidden_temporary(path)
+    try:
+        write(tmp)
+        move_into_place(tmp, path, durable)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return path
+
+
+def write_bytes_atomically(path: str | pathlib.Path, data: bytes, durable: bool = False) -> pathlib.Path:
+    """``data`` as the file ``path``, atomically (``write_atomically``)."""
+    return write_atomically(path, lambda tmp: tmp.write_bytes(data), durable)
+
+
+def move_into_place(written: pathlib.Path, path: pathlib.Path, durable: bool = False) -> None:
+    """Rename a complete file over ``path``; ``durable``: the file flushed to disk first, the rename after."""
+    if durable:
+        with written.open("rb") as f:
+            os.fsync(f.fileno())
+    written.replace(path)
+    if durable:
+        fsync_folder(path.parent)
 
 
 def fsync_folder(folder: pathlib.Path) -> None:

@@ -16,10 +16,14 @@ import pytest
 
 import shoulder_fmu as sf
 from shoulder_fmu import batch
+from shoulder_fmu.batch import runner, worker
+from shoulder_fmu.analysis import prepare_task
 from shoulder_fmu.batch import (collect_tasks, parse_subjects, read_finished, read_results, read_subjects_csv,
                                 result_path, run_batch)
 from shoulder_fmu.cli import main
-from shoulder_fmu.errors import InputError
+from shoulder_fmu.errors import InputError, WorkerError
+from shoulder_fmu.progress import Progress
+from shoulder_fmu.writers import write_atomically, write_bytes_atomically
 from support import make_task
 
 SUBJECTS = ["5F", "50M"]
@@ -128,29 +132,27 @@ def test_a_rerun_skips_finished_work_and_redoes_changed_or_damaged_results(job, 
     assert not other.reused.any()
 
 
-def test_a_crash_mid_write_leaves_no_result_that_would_be_skipped(tmp_path, monkeypatch):
+def test_a_crash_mid_write_leaves_no_result_that_would_be_skipped(tmp_path):
     path = tmp_path / "results" / "task=a" / "subject=b" / "result.parquet"
-    task = batch.prepare_task(reach(5, 0), None)
+    task = prepare_task(reach(5, 0), None)
     outcome, = batch.run_chunk("a", task[0].time_s.to_numpy(), task[2], task[1], parse_subjects(["50M"]), "parquet", ["k"])
     data = outcome["parquet"]
-    real = batch._write_all
 
-    def dies_halfway(f, data):
-        f.write(data[: len(data) // 2])  # half of the file, then the process "dies"
-        raise KeyboardInterrupt
+    def dies_halfway(data):
+        def write(tmp):
+            tmp.write_bytes(data[: len(data) // 2])  # half of the file, then the process "dies"
+            raise KeyboardInterrupt
+        return write
 
-    monkeypatch.setattr(batch, "_write_all", dies_halfway)
     with pytest.raises(KeyboardInterrupt):
-        batch.atomic_write_bytes(data, path)
+        write_atomically(path, dies_halfway(data), durable=True)
     assert not path.exists() and list(path.parent.iterdir()) == []  # neither the result nor a temporary file
-    monkeypatch.setattr(batch, "_write_all", real)
-    batch.atomic_write_bytes(data, path)
+    write_bytes_atomically(path, data, durable=True)
     assert read_finished(path)["key"] == "k"
     pd.testing.assert_frame_equal(pd.read_parquet(path), sf.analyze(reach(5, 0), sf.Subject.percentile("50M")))
     # a second write that dies leaves the first, complete file
-    monkeypatch.setattr(batch, "_write_all", dies_halfway)
     with pytest.raises(KeyboardInterrupt):
-        batch.atomic_write_bytes(b"PAR1 something else", path)
+        write_atomically(path, dies_halfway(b"PAR1 something else"), durable=True)
     assert read_finished(path)["key"] == "k" and len(list(path.parent.iterdir())) == 1
 
 
@@ -206,8 +208,8 @@ def test_workers_start_with_the_package_imported_even_from_a_source_checkout(tmp
     script = tmp_path / "probe.py"
     script.write_text(
         "if __name__ == '__main__':\n"
-        "    from shoulder_fmu import batch\n"
-        "    pool = batch._LocalExecutor(1)\n"
+        "    from shoulder_fmu.batch.executors import LocalExecutor\n"
+        "    pool = LocalExecutor(1)\n"
         "    pool.start()\n"  # the probe is a builtin: unpickling it imports nothing
         "    print(pool._pool.submit(eval, \"sorted(m for m in ('shoulder_fmu.batch', 'pyarrow.parquet', "
         "'scipy.signal') if m in __import__('sys').modules)\").result())\n"
@@ -337,6 +339,32 @@ def test_no_scheduler_at_the_address_is_a_clear_error(tmp_path, capsys):
     assert f"cannot connect to the Dask scheduler tcp://127.0.0.1:{port}" in capsys.readouterr().err
 
 
+def test_exit_codes_follow_the_error_type_not_its_text(tmp_path, capsys, monkeypatch):
+    # bad input whose error line reads like a crash (the folder's name) is still bad input: 2
+    folder = tmp_path / "the worker failed" / "worker process died"
+    folder.mkdir(parents=True)
+    (folder / "bad.csv").write_text("time_s,shoulder_plane_of_elevation_deg,shoulder_elevation_deg\n0,10,20\n0.01,10,abc\n")
+    code = main(["batch", str(folder / "bad.csv"), "-o", str(tmp_path / "out"), "--no-progress", "-j", "1"])
+    assert code == 2
+    assert (f"shoulder-fmu: failed: task bad.csv, subject 50M: {folder / 'bad.csv'}, line 3, field "
+            "shoulder_elevation_deg: 'abc' is not a finite number") in capsys.readouterr().err
+    # a job file that cannot be read: 2, one line naming the file and the key
+    job_file = tmp_path / "study.toml"
+    job_file.write_text('taks = ["tasks/"]\n')
+    assert main(["batch", str(job_file), "-o", str(tmp_path / "out")]) == 2
+    assert capsys.readouterr().err == (f"shoulder-fmu: error: {job_file}: unknown key(s) taks: expected format, "
+                                       "mapping, options, subject, subjects, subjects_csv, tasks\n")
+    # a call the worker cannot run (here: another function, given the chunk's arguments) loses its runs with the
+    # worker: 1, and the API names the type
+    monkeypatch.setattr(runner, "run_chunk", worker.worker_version)
+    reach(3, 0).to_csv(tmp_path / "t.csv", index=False)
+    assert main(["batch", str(tmp_path / "t.csv"), "-o", str(tmp_path / "out2"), "-j", "1", "--no-progress"]) == 1
+    assert (f"shoulder-fmu: failed: task t.csv, subject 50M: {tmp_path / 't.csv'}: the worker failed (TypeError: "
+            "worker_version() takes 0 positional arguments but 7 were given)") in capsys.readouterr().err
+    result = run_batch(collect_tasks([tmp_path / "t.csv"]), parse_subjects(["50M", "5F"]), workers=1)
+    assert result.error_types == {("t.csv", "50M"): WorkerError, ("t.csv", "5F"): WorkerError}
+
+
 def test_progress_line_counts_runs_and_failures():
     class Stream:
         def __init__(self):
@@ -349,7 +377,7 @@ def test_progress_line_counts_runs_and_failures():
             pass
 
     stream = Stream()
-    bar = batch.Progress(4, stream=stream, every_s=0)
+    bar = Progress(4, stream=stream, every_s=0)
     bar.skip(1)
     bar.update(1, 1)
     bar.update(2)

@@ -10,9 +10,7 @@
 
 from __future__ import annotations
 
-import os
 import pathlib
-import tempfile
 from typing import Sequence
 
 import numpy as np
@@ -25,7 +23,7 @@ from shoulder_fmu.render.scene import (GH_ARROW_MAX_M, HAND_ARROW_MAX_M, VIEWS, 
                                        arrow_scale, colormap_rgb)
 
 __all__ = ["Figure", "FrameState", "FrameStates", "OffscreenUnavailable", "Renderer", "VIEWS", "colormap_rgb",
-           "frame_states", "write_atomically", "write_png"]
+           "frame_states", "write_png"]
 
 ACTIVATION_COLUMNS = [f"activation_{m}" for m in nat.MUSCLES]
 GH_FORCE_COLUMNS = ["gh_force_x_N", "gh_force_y_N", "gh_force_z_N"]
@@ -101,27 +99,10 @@ def frame_states(task: pd.DataFrame, subject, options=None, result: pd.DataFrame
     return FrameStates(states, g.frames[0], time_s)
 
 
-def write_atomically(path: str | pathlib.Path, write) -> pathlib.Path:
-    """Call ``write(temporary_path)`` on a file beside ``path``, then move it into place: a failure leaves no
-    partial file. The file gets the usual permissions (0666 less the umask; a temporary file's are 0600)."""
-    path = pathlib.Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}-", suffix=path.suffix)
-    os.close(fd)
-    try:
-        write(tmp)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
-
-
 def write_png(path: str | pathlib.Path, image: np.ndarray) -> pathlib.Path:
-    """Write an RGB image as PNG, atomically."""
+    """Write an RGB image as PNG, atomically (``writers.write_atomically``)."""
     from PIL import Image
+
+    from shoulder_fmu.writers import write_atomically
 
     return write_atomically(path, lambda tmp: Image.fromarray(np.asarray(image, dtype=np.uint8)).save(tmp, format="PNG"))

@@ -191,10 +191,11 @@ def build_report(task: pd.DataFrame, result: pd.DataFrame, subject, options, pat
     """Write the PDF report of ``result`` (a result table of ``task``, same frames) to ``path``; with ``png_path``
     also the picture as PNG. The picture shows ``frame`` (index), by default the critical frame by the rule
     ``critical`` (a key of ``summary.CRITICAL_RULES``). Returns the PDF path."""
-    from shoulder_fmu.render import write_atomically, write_png
+    from shoulder_fmu.render import write_png
     from shoulder_fmu.render.scene import check_views
     from shoulder_fmu.report.pdf import png_bytes, write_pdf
     from shoulder_fmu.task import validate_task
+    from shoulder_fmu.writers import write_atomically
 
     path = pathlib.Path(path)
     if path.suffix.lower() != ".pdf":
