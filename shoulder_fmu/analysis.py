@@ -14,8 +14,7 @@ from shoulder_fmu.errors import InputError
 from shoulder_fmu.model import Options, ShoulderModel
 from shoulder_fmu.motion import PostureStream
 from shoulder_fmu.subject import Subject
-from shoulder_fmu.task import (TIME_COLUMN, measured_girdle, posture_and_load, task_side, validate_chunks,
-                               validate_task)
+from shoulder_fmu.task import TIME_COLUMN, checked_task, measured_girdle, posture_and_load, task_side, validate_chunks
 
 #: Result columns in core order, e.g. 'shoulder_moment_x_Nm'.
 OUTPUT_COLUMNS = [row["column"] for row in nat.OUTPUTS]
@@ -100,9 +99,10 @@ class InputStream:
 
 
 def prepare_task(task: pd.DataFrame, options: Options | None, source: str = "task") -> tuple[pd.DataFrame, Options, np.ndarray]:
-    """The subject-independent part of a run: the validated task, the options with the task's ``side`` applied
-    (from its ``side`` column, when it has one) and the native inputs. A batch does this once per task."""
-    task = validate_task(task, source=source)
+    """The subject-independent part of a run: the validated task (``task.checked_task``: a ValidatedTask is taken
+    as it is), the options with the task's ``side`` applied (from its ``side`` column, when it has one) and the
+    native inputs. A batch does this once per task."""
+    task = checked_task(task, source)
     options = with_task_side(options or Options(), task)
     return task, options, core_inputs(task, options)
 

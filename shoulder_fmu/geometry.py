@@ -107,9 +107,9 @@ def compute(task: pd.DataFrame, subject: Subject, options: Options | None = None
 def _prepare_frames(task, subject, options, source, frames: np.ndarray):
     """``prepare`` for some frames: the native inputs of the whole task computed a part at a time, those of
     ``frames`` kept."""
-    from shoulder_fmu.task import PART_ROWS, validate_task
+    from shoulder_fmu.task import PART_ROWS, checked_task
 
-    task = validate_task(task, source=source)
+    task = checked_task(task, source)
     if len(frames) and not 0 <= frames[0] <= frames[-1] < len(task):
         raise InputError(f"frames {frames[0]}-{frames[-1]}: expected indices below {len(task)}", field="frames")
     options = with_task_side(options or Options(), task)

@@ -242,16 +242,34 @@ def validate_task(table: pd.DataFrame, source: str = "task", header_lines: int |
     return out
 
 
+class ValidatedTask(pd.DataFrame):
+    """A task table that ``validate_task`` returned, marked as such (``checked_task``): the functions that take a
+    task table (``analyze``, ``geometry.compute``, ``render.frame_states``, the report) take it as it is, so that a
+    task checked at the edge is not checked again on its way down. A table derived from it (a slice, a copy, a
+    column added) is a plain DataFrame again, checked again where it goes; do not change one in place."""
+
+    @property
+    def _constructor(self):
+        return pd.DataFrame
+
+
+def checked_task(task: pd.DataFrame, source: str = "task") -> ValidatedTask:
+    """``task`` validated (``validate_task``: errors name ``source``), or as it is when it is a ValidatedTask."""
+    return task if isinstance(task, ValidatedTask) else ValidatedTask(validate_task(task, source=source))
+
+
 def validate_chunks(chunks: Iterable[pd.DataFrame], source: str = "task", header_lines: int | None = None,
                     ignore_extra_columns: bool = False) -> Iterator[pd.DataFrame]:
     """``validate_task`` for a task table that comes in consecutive parts (a long recording read a part at a
     time): each part validated as it comes, errors naming the row (or line) in the whole table, time increasing
-    across parts too and one side throughout. Each kind of warning is given once, for the first part that has it."""
+    across parts too and one side throughout. Each kind of warning is given once, for the first part that has it.
+    A ValidatedTask part is taken as it is (but for the checks across parts)."""
     first_row, last_time, side, warned = 0, None, None, set()
     for chunk in chunks:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            part = validate_task(chunk, source, header_lines, first_row, ignore_extra_columns)
+            part = chunk if isinstance(chunk, ValidatedTask) else validate_task(chunk, source, header_lines,
+                                                                                 first_row, ignore_extra_columns)
         for w in caught:
             if (w.filename, w.lineno) not in warned:  # the call that warns: one kind of warning
                 warned.add((w.filename, w.lineno))

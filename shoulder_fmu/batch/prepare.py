@@ -16,7 +16,7 @@ from shoulder_fmu.batch.tasks import TaskSpec, safe_id
 from shoulder_fmu.errors import InputError
 from shoulder_fmu.model import Options
 from shoulder_fmu.subject import Subject
-from shoulder_fmu.task import PART_ROWS, TIME_COLUMN, validate_chunks
+from shoulder_fmu.task import PART_ROWS, TIME_COLUMN, ValidatedTask, validate_chunks
 
 
 @dataclasses.dataclass
@@ -61,7 +61,7 @@ def prepare_tasks(spec: TaskSpec, options: Options, streaming: bool = False) -> 
             parts = validate_chunks(read, spec.source, read.header_lines, spec.ignore_extra_columns)
             if streaming and read.in_parts and read.frames > PART_ROWS:
                 return [_check_streamed(prepared, parts)]
-            table = pd.concat(list(parts), ignore_index=True)
+            table = ValidatedTask(pd.concat(list(parts), ignore_index=True))  # checked part by part: not again
         task, opts, x = prepare_task(table, options, source=spec.source)
     except Exception as exc:  # bad input, or a reader's bug: this task fails, the others go on
         prepared.error = str(exc) if isinstance(exc, InputError) else f"{spec.source}: {exc.__class__.__name__}: {exc}"

@@ -50,16 +50,17 @@ def _finite_columns(table: pd.DataFrame, columns: list[str], source: str) -> np.
 
 def frame_states(task: pd.DataFrame, subject, options=None, result: pd.DataFrame | None = None,
                  source: str = "task", frames: Sequence[int] | None = None) -> FrameStates:
-    """What to draw for every frame of ``task`` (a validated task table), or for the ``frames`` given (indices: a
+    """What to draw for every frame of ``task`` (a task table, validated here unless it is a ValidatedTask:
+    ``task.checked_task``, which it passes to ``geometry.compute``), or for the ``frames`` given (indices: a
     long recording's geometry is computed only where it is drawn): the geometry from the core for
     ``subject`` and ``options``, the activations and GH force from ``result`` when it has them (a result table
     of the same frames; None: bones and lines of action only). The bones are fitted on the task's first frame."""
     from shoulder_fmu import geometry
     from shoulder_fmu.model import Options, ShoulderModel
-    from shoulder_fmu.task import task_side, validate_task
+    from shoulder_fmu.task import checked_task, task_side
 
     options = options or Options()
-    task = validate_task(task, source=source)
+    task = checked_task(task, source)
     if frames is None:
         g = geometry.compute(task, subject, options, source=source)
         drawn, records, time_s = np.arange(len(task)), g.frames, g.time_s

@@ -194,14 +194,14 @@ def build_report(task: pd.DataFrame, result: pd.DataFrame, subject, options, pat
     from shoulder_fmu.render import write_png
     from shoulder_fmu.render.scene import check_views
     from shoulder_fmu.report.pdf import png_bytes, write_pdf
-    from shoulder_fmu.task import validate_task
+    from shoulder_fmu.task import checked_task
     from shoulder_fmu.writers import write_atomically
 
     path = pathlib.Path(path)
     if path.suffix.lower() != ".pdf":
         raise InputError(f"report file {path.name!r}: expected a .pdf name", source=str(path))
     check_views(views)
-    task = validate_task(task, source="task")
+    task = checked_task(task, "task")  # once: the picture's geometry takes it as it is
     summary.check_result(result, source)
     if len(result) != len(task) or not np.allclose(result["time_s"], task["time_s"]):
         raise InputError(f"{len(result)} result rows for {len(task)} task frames, or different times: expected the "
