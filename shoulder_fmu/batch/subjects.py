@@ -89,8 +89,10 @@ def read_subjects_csv(path: str | pathlib.Path) -> list[SubjectRun]:
         if name:
             subject = dataclasses.replace(subject, name=name)
         scale = number("strength_scale") if str(row.get("strength_scale", "")).strip() else None
-        if scale is not None and not STRENGTH_SCALE_RANGE[0] <= scale <= STRENGTH_SCALE_RANGE[1]:
-            raise InputError(f"{scale:g} is outside 0.001-10", source=str(path), line=line, field="strength_scale")
+        low, high = STRENGTH_SCALE_RANGE
+        if scale is not None and not low <= scale <= high:
+            raise InputError(f"{scale:g} is outside {low:g}-{high:g}", source=str(path), line=line,
+                             field="strength_scale")
         runs.append(SubjectRun(subject_id(subject), subject, scale))
     return unique_runs(runs)
 
