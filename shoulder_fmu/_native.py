@@ -92,6 +92,9 @@ class Options(ctypes.Structure):
     _fields_ = [(row["name"], row["ctype"]) for row in OPTIONS]
 
 
+#: The item names of the coded options, in the order of their codes: the sexes and the sides.
+SEXES, SIDES = (next(row["items"] for row in OPTIONS if row["name"] == name) for name in ("sex", "side"))
+
 assert ctypes.sizeof(Options) == _declare("sm_options_size", ctypes.c_size_t)(), "sm_options layout"
 
 

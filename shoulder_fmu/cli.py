@@ -10,10 +10,11 @@ import warnings
 
 import pandas as pd
 
+from shoulder_fmu._native import SIDES
 from shoulder_fmu.errors import BatchError, InputError, InputWarning
 from shoulder_fmu.model import SOLVERS, Options
 from shoulder_fmu.progress import Progress
-from shoulder_fmu.subject import PERCENTILES, Subject
+from shoulder_fmu.subject import PERCENTILES, SEXES, Subject
 from shoulder_fmu.writers import TableWriter, write_table
 
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
@@ -32,7 +33,7 @@ def _add_subject_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--subject", metavar="CODE", help=f"3DSSPP percentile: {', '.join(PERCENTILES)} (default 50M)")
     g.add_argument("--stature-m", type=float, metavar="M", help="stature in metres")
     g.add_argument("--mass-kg", type=float, metavar="KG", help="body mass in kilograms")
-    g.add_argument("--sex", choices=("male", "female"), help="sex, for the body segment proportions (default male)")
+    g.add_argument("--sex", choices=SEXES, help="sex, for the body segment proportions (default male)")
 
 
 def _subject(args) -> Subject:
@@ -49,7 +50,7 @@ def _subject(args) -> Subject:
 def _add_model_options(p: argparse.ArgumentParser):
     """The model options in their own group, returned for a command's extra model options."""
     g = p.add_argument_group("model")
-    g.add_argument("--side", choices=("right", "left"), help="arm to analyse (default: the task's side column, else right)")
+    g.add_argument("--side", choices=SIDES, help="arm to analyse (default: the task's side column, else right)")
     g.add_argument("--static", action="store_true", help="leave out the inertial terms")
     g.add_argument("--specific-tension", type=float, default=DEFAULTS.specific_tension_N_per_cm2,
                    metavar="N_PER_CM2",
@@ -548,7 +549,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", type=pathlib.Path, required=True,
                    help="output: .csv, .parquet, .mot/.sto (task table), .txt (3DSSPP batch) or .bvh")
     _add_input_options(p)
-    p.add_argument("--side", choices=("right", "left"), help="arm to take from files with both (default right)")
+    p.add_argument("--side", choices=SIDES, help="arm to take from files with both (default right)")
     p.add_argument("--units", choices=("metric", "english"), default="metric", help="units of a 3DSSPP batch output")
     _add_subject_options(p)
     p.set_defaults(func=cmd_convert)
@@ -663,7 +664,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "stature_m, mass_kg, sex; optional subject (name), strength_scale")
     g.add_argument("--stature-m", type=float, metavar="M", help="one explicit subject: stature in metres")
     g.add_argument("--mass-kg", type=float, metavar="KG", help="... body mass in kilograms")
-    g.add_argument("--sex", choices=("male", "female"), help="... and sex (default male)")
+    g.add_argument("--sex", choices=SEXES, help="... and sex (default male)")
     _add_input_options(p)
     _add_model_options(p).add_argument("--strength-scale", type=float, default=DEFAULTS.strength_scale, metavar="S",
                                        help="muscle strength scale of every subject without its own (default 1)")

@@ -66,7 +66,7 @@ class Options:
     solver: str = "native"
 
     def __post_init__(self):
-        if self.side not in CORE_OPTIONS["side"]["items"]:
+        if self.side not in nat.SIDES:
             raise InputError(f"side {self.side!r}: expected 'right' or 'left'", field="side")
         if self.solver not in SOLVERS:
             raise InputError(f"solver {self.solver!r}: expected one of {', '.join(SOLVERS)}", field="solver")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from shoulder_fmu._native import SEXES
 from shoulder_fmu.errors import InputError
 
 #: NHANES values 3DSSPP used around 2005 (SPEC 4.1): code -> (sex, stature m, mass kg).
@@ -16,7 +17,6 @@ PERCENTILES = {
     "50F": ("female", 1.617, 65.6),
     "95F": ("female", 1.731, 102.5),
 }
-SEXES = ("male", "female")
 
 
 @dataclasses.dataclass(frozen=True)

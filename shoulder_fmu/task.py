@@ -232,9 +232,9 @@ def validate_task(table: pd.DataFrame, source: str = "task", header_lines: int |
             raise InputError("time must increase from row to row", field=TIME_COLUMN, **where(row))
     if SIDE_COLUMN in table.columns:
         sides = {str(s).strip().lower() for s in table[SIDE_COLUMN]}
-        if not sides <= {"right", "left"}:
-            raise InputError(f"values {sorted(sides - {'right', 'left'})}: expected 'right' or 'left'", source=source,
-                             field=SIDE_COLUMN)
+        if not sides <= set(nat.SIDES):
+            raise InputError(f"values {sorted(sides - set(nat.SIDES))}: expected {' or '.join(map(repr, nat.SIDES))}",
+                             source=source, field=SIDE_COLUMN)
         if len(sides) > 1:
             raise InputError("both sides in one task: analyse the right and the left arm as two tasks", source=source,
                              field=SIDE_COLUMN)
@@ -325,14 +325,14 @@ def _warn_if_trunk_doubtful(task: pd.DataFrame, where) -> None:
 def _check_ranges(table: pd.DataFrame, where) -> None:
     """The core's supported range of every input (SM_INPUT_TABLE; measured girdle angles within +-180 deg),
     checked here to name the file line."""
-    ranges = [(row["column"], row["min"] * row["factor"], row["max"] * row["factor"]) for row in nat.INPUTS]
-    ranges += [(c, -180.0, 180.0) for c in GIRDLE_COLUMNS if c in table.columns]
-    for column, lo, hi in ranges:
+    ranges = [(row["column"], row["min"] * row["factor"], row["max"] * row["factor"],
+               nat.QUANTITIES[row["quantity"]]["table_unit"]) for row in nat.INPUTS]
+    ranges += [(c, -180.0, 180.0, "deg") for c in GIRDLE_COLUMNS if c in table.columns]
+    for column, lo, hi, unit in ranges:
         values = table[column].to_numpy()
         bad = np.flatnonzero((values < lo - 1e-9) | (values > hi + 1e-9))
         if len(bad):
             r = int(bad[0])
-            unit = column.rsplit("_", 1)[-1]
             raise InputError(f"{values[r]:g} {unit} is outside the supported range [{lo:g}, {hi:g}] {unit}",
                              field=column, **where(r))
 
