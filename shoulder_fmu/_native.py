@@ -18,7 +18,6 @@ lib = ctypes.CDLL(str(_LIB_PATH))
 
 # Status codes (sm_status), same order as fmi2Status.
 OK, WARNING, DISCARD, ERROR = 0, 1, 2, 3
-STATUS_NAMES = {OK: "ok", WARNING: "warning", DISCARD: "discard", ERROR: "error"}
 
 SEQ_YXY, SEQ_321, SEQ_231 = 0, 1, 2
 
