@@ -341,7 +341,8 @@ enum { SM_SEG_UPPER_ARM = 0, SM_SEG_FOREARM, SM_SEG_HAND, SM_NSEG };
     X(DYNAMICS, dynamics, int, SM_QTY_FLAG, 1, 0, 1, NULL,                                                  \
       "include the inertial terms, from the posture's velocities and accelerations")                       \
     X(LIGAMENTS, ligaments, int, SM_QTY_FLAG, 0, 0, 1, NULL,                                                \
-      "let the ligaments carry load (tension >= 0); off, their forces are fixed at 0 (the seed's default)") \
+      "let the ligaments carry load (tension >= 0); off, their forces are fixed at 0 (as in Dickerson, "     \
+      "Chaffin & Hughes 2007)")                                                                             \
     X(GRAVITY, gravity, double, SM_QTY_ACCEL, 9.81, 0.0, 20.0, NULL, "gravitational acceleration, along -z") \
     X(FILTER_CUTOFF, filter_cutoff, double, SM_QTY_FREQ, 6.0, 0.0, 1e3, NULL,                               \
       "cut-off of the 2nd-order Butterworth low-pass the posture is differentiated through (6 Hz as in "    \
