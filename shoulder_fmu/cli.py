@@ -60,7 +60,7 @@ def _add_model_options(p: argparse.ArgumentParser):
                    help=f"multiplier of the glenoid dislocation ratios (default {DEFAULTS.stability_multiplier:g})")
     g.add_argument("--filter-cutoff", type=float, default=DEFAULTS.filter_cutoff_hz, metavar="HZ",
                    help=f"low-pass cut-off for recorded motions in Hz (default {DEFAULTS.filter_cutoff_hz:g}, as in "
-                   "Dickerson, Chaffin & Hughes 2007)")
+                   "Dickerson, Chaffin & Hughes 2007; 0: no filter)")
     g.add_argument("--solver", choices=SOLVERS, default=DEFAULTS.solver,
                    help="load-sharing solver: the native interior-point method (default) or a Python reference "
                    "backend on the same problem (osqp, cvxpy; much slower)")

@@ -51,8 +51,8 @@ STRENGTH_SCALE_RANGE = (CORE_OPTIONS["strength_scale"]["min"], CORE_OPTIONS["str
 
 @dataclasses.dataclass(frozen=True)
 class Options:
-    """Model options, in table units (specific tension in N/cm^2, gravity in m/s^2, the cut-off in Hz; None: no
-    filter). The defaults and supported ranges are the core's (sm_options): 88 N/cm^2, 6 Hz, ...; ``solver`` picks
+    """Model options, in table units (specific tension in N/cm^2, gravity in m/s^2, the cut-off in Hz; None or 0:
+    no filter). The defaults and supported ranges are the core's (sm_options): 88 N/cm^2, 6 Hz, ...; ``solver`` picks
     the load-sharing solver (shoulder_fmu.solvers)."""
 
     side: str = _default("side")

@@ -89,8 +89,8 @@ def posture_derivatives(time_s: np.ndarray, q: np.ndarray, cutoff_hz: float | No
 
     Columns flagged in ``periodic`` (angles defined on the whole circle) are unwrapped first and wrapped back into
     (-pi, pi] after. A single frame gives zero derivatives; recordings shorter than MIN_FRAMES_TO_FILTER are
-    differentiated without filtering, and so is any recording with ``cutoff_hz=None`` (for simulated, already smooth
-    motions).
+    differentiated without filtering, and so is any recording with ``cutoff_hz=None`` or 0 (the core's "no filter",
+    sm_options.filter_cutoff; for simulated, already smooth motions).
     """
     stream = PostureStream(cutoff_hz, periodic)
     stream.push(time_s, q)
@@ -111,7 +111,7 @@ class PostureStream:
     """
 
     def __init__(self, cutoff_hz: float | None = 6.0, periodic=None, lookahead_tail: float = LOOKAHEAD_TAIL):
-        self.cutoff_hz, self.lookahead_tail = cutoff_hz, lookahead_tail
+        self.cutoff_hz, self.lookahead_tail = cutoff_hz or None, lookahead_tail  # 0: no filter, as in the core
         self.periodic = None if periodic is None else np.asarray(periodic, bool)
         self.dt: float | None = None
         self.lookahead = 0

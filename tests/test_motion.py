@@ -16,6 +16,15 @@ def test_central_differences_are_exact_for_a_quadratic():
     np.testing.assert_allclose(xdd, -10 * np.ones_like(t), atol=1e-6)
 
 
+def test_a_cut_off_of_0_is_no_filter_as_in_the_core_and_the_fmu():
+    t = np.arange(200) * 0.01  # long enough to be filtered at any cut-off above 0
+    x = (3 + 2 * t - 5 * t**2)[:, None]
+    q, qd, qdd = posture_derivatives(t, x, cutoff_hz=0.0)
+    np.testing.assert_array_equal(q, x)
+    np.testing.assert_allclose(qd[:, 0], 2 - 10 * t, atol=1e-10)  # central differences, exact for a quadratic
+    np.testing.assert_allclose(qdd[:, 0], -10, atol=1e-6)
+
+
 def test_the_filter_has_zero_lag_and_the_butterworth_response():
     dt = 0.01
     t = np.arange(0, 10, dt)
