@@ -8,7 +8,7 @@ a child process). A read must end, within TIMEOUT_S, in a task or in an InputErr
 Everything else is counted: other exceptions (with their type and place), reads that take longer (hangs), worker
 processes that die (crashes, memory exhaustion under the worker's 4 GiB address-space limit). Mutant i of a format is the same for the same --seed on any machine.
 
-    .venv/bin/python tools/fuzz_readers.py --mutants 10000 --jobs 2          # all formats, figures for the docs
+    .venv/bin/python tools/fuzz_readers.py --mutants 2000 --jobs 2           # all formats, figures for the docs
     .venv/bin/python tools/fuzz_readers.py --mutants 200 --formats c3d,bvh   # a quick look
 
 Exit status 0 when every read ended in a task or an InputError, 1 otherwise. A smaller sample runs in the test
@@ -58,12 +58,30 @@ def _seed_files() -> dict[str, list[pathlib.Path]]:
 
 #: reader options per format: the real C3D has two subjects, of which one is converted
 OPTIONS = {"c3d": {"subject_prefix": "Viktor"}}
+#: joint mappings of the OpenSim seed files' coordinates (without one a .mot of model coordinates is refused
+#: before its numbers are read): the humerothoracic angles and the elbow, one to one
+MOT_MAPPINGS = {
+    name: "[angles.right]\n" + "".join(f"{model} = {{ sources = {{ {coordinate} = 1.0 }} }}\n"
+                                        for model, coordinate in zip(
+                                            ("shoulder_plane_of_elevation_deg", "shoulder_elevation_deg",
+                                             "shoulder_axial_rotation_deg", "elbow_flexion_deg"), coordinates))
+    for name, coordinates in {
+        "inverse_kin.mot": ("shoulder_plane", "shoulder_ele", "shoulder_rotation", "elbow_flexion"),
+        "ABD01.mot": ("plane_elv", "shoulder_elv", "axial_rot", "elbow_flexion"),
+    }.items()
+}
 
 
-def _reader(fmt: str):
+def _reader(fmt: str, seed_file: pathlib.Path | None = None, tmp: pathlib.Path | None = None, detect: bool = False):
+    """The format's reader (or, detect, the dispatcher detecting the format), with the options the seed file needs
+    (a mapping file written into tmp)."""
     from shoulder_fmu.formats import read_task_any
 
-    return lambda path: read_task_any(path, format=fmt, **OPTIONS.get(fmt, {}))
+    options = dict(OPTIONS.get(fmt, {}))
+    if seed_file is not None and seed_file.name in MOT_MAPPINGS:
+        options["mapping"] = pathlib.Path(tmp) / f"{seed_file.stem}_mapping.toml"
+        options["mapping"].write_text(MOT_MAPPINGS[seed_file.name])
+    return lambda path: read_task_any(path, format=None if detect else fmt, **options)
 
 
 NUMBERS = [b"1e308", b"-1e308", b"nan", b"inf", b"0", b"-0", b"999999999999", b"1e-308", b"-1", b"", b"65535",
@@ -158,20 +176,22 @@ def _worker_start(formats: list[str]) -> None:
 
     warnings.simplefilter("ignore")  # input warnings (a mutant may well look doubtful) and numpy's are not counted
 
-    for fmt in formats:
-        try:
-            _reader(fmt)(_seed_files()[fmt][0])
-        except sf.InputError:
-            pass
+    with tempfile.TemporaryDirectory(prefix="fuzz_") as tmp:
+        for fmt in formats:
+            seed_file = _seed_files()[fmt][0]
+            try:
+                _reader(fmt, seed_file, tmp)(seed_file)
+            except sf.InputError:
+                pass
 
 
-def _mutant(fmt: str, index: int, seed: int, seeds: dict) -> tuple[bytes, str]:
+def _mutant(fmt: str, index: int, seed: int, seeds: dict) -> tuple[bytes, pathlib.Path]:
     files = seeds[fmt]
     rng = np.random.default_rng([seed, sorted(seeds).index(fmt), index])
     source = files[int(rng.integers(0, len(files)))]
     raw = source.read_bytes()
     hot = 2048 if fmt == "c3d" else 0  # the real C3D's header and parameter blocks
-    return mutate(raw, rng, hot), source.suffix
+    return mutate(raw, rng, hot), source
 
 
 def check(fmt: str, indices: list[int], seed: int, timeout_s: float = TIMEOUT_S) -> list[Outcome]:
@@ -179,21 +199,19 @@ def check(fmt: str, indices: list[int], seed: int, timeout_s: float = TIMEOUT_S)
     import shoulder_fmu as sf
 
     seeds = _seed_files()
-    read = _reader(fmt)
-    from shoulder_fmu.formats import read_task_any
-
     out = []
     with tempfile.TemporaryDirectory(prefix="fuzz_") as tmp:
         for index in indices:
-            data, suffix = _mutant(fmt, index, seed, seeds)
-            path = pathlib.Path(tmp) / f"mutant{suffix}"
+            data, source = _mutant(fmt, index, seed, seeds)
+            path = pathlib.Path(tmp) / f"mutant{source.suffix}"
             path.write_bytes(data)
             started = time.perf_counter()
             kind, detail = "task", ""
             signal.setitimer(signal.ITIMER_REAL, timeout_s)
             try:
                 # and detected from the content, but for C3D (its detection reads one byte; each read runs a child)
-                for reader in (read,) if fmt == "c3d" else (read, read_task_any):
+                readers = [_reader(fmt, source, tmp)] + ([] if fmt == "c3d" else [_reader(fmt, source, tmp, True)])
+                for reader in readers:
                     try:
                         reader(path)
                     except sf.InputError as exc:
