@@ -887,8 +887,6 @@ def test_log_messages_are_escaped_for_the_printf_style_logger(fmu_dir, descripti
 
 
 def test_capacity_exceeded_is_a_boolean_output_set_for_an_impossible_load(fmu_path):
-    if "capacity_exceeded" not in OUTPUT_NAMES:
-        pytest.skip("the force prediction does not report capacity_exceeded yet")
     subject = sf.Subject.percentile("5F")
     task = load_holding_task(subject, loads_N=(0, 2000))
     result = simulate_task(fmu_path, task, subject)
