@@ -8,11 +8,11 @@ import pytest
 
 from shoulder_fmu.authoring import geometry as authoring
 from shoulder_fmu.authoring.osim import Model
+from shoulder_fmu.authoring.source_paths import quiet_opensim
 from support import DATA
 
-osim = pytest.importorskip("opensim")
-osim.Logger.removeFileSink()  # OpenSim would otherwise write opensim.log files into the data folders
-osim.Logger.setLevelString("error")
+pytest.importorskip("opensim")
+osim = quiet_opensim()
 
 def opensim_model(path):
     model = osim.Model(str(path))

@@ -148,14 +148,22 @@ def _scaled_xml(path: pathlib.Path, scale: dict[str, float]) -> str:
     return ET.tostring(tree.getroot(), encoding="unicode")
 
 
+def quiet_opensim():
+    """The opensim module, writing no opensim.log (it would land in the working directory, often a data folder)
+    and printing only errors."""
+    import opensim
+
+    opensim.Logger.removeFileSink()
+    opensim.Logger.setLevelString("error")
+    return opensim
+
+
 class PosableModel:
     """A source model whose bodies hang on free joints from ground, placed per posture; its muscles unchanged."""
 
     def __init__(self, path: pathlib.Path, bodies: list[str], muscles: list[str], scale: dict[str, float],
                  moving_coordinate: tuple[str, str] | None, tmp: pathlib.Path):
-        import opensim as osim
-
-        self.osim = osim
+        osim = self.osim = quiet_opensim()
         scaled = tmp / f"scaled_{path.name}"
         scaled.write_text(_scaled_xml(path, scale))
         source = osim.Model(str(scaled))
@@ -382,10 +390,6 @@ def main(argv=None) -> None:
         table = write_comparison(repo)
         print(f"{int(table.met.sum())} of {len(table)} element axes meet the targets; docs/geometry.md updated")
         return
-    import opensim as osim
-
-    osim.Logger.removeFileSink()
-    osim.Logger.setLevelString("error")
     out = repo / "tests/reference"
     out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
