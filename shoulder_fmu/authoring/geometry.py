@@ -493,7 +493,7 @@ def read_mot(path: pathlib.Path) -> tuple[list[str], np.ndarray]:
 
 
 def trial_angles(model: Model, path: pathlib.Path, step: int = 5) -> np.ndarray:
-    """Per frame (every ``step``-th): humerothoracic plane and elevation, then the six rhythm angles (rad), all
+    """Per frame (every ``step``-th): humerothoracic plane and elevation, then the five rhythm angles (rad), all
     thorax-relative from the ISB frames of the subject model posed by the trial's coordinates (degrees in the
     file; translations in m)."""
     names, data = read_mot(path)

@@ -253,7 +253,7 @@ enum { SM_BODY_THORAX = 0, SM_BODY_CLAVICLE, SM_BODY_SCAPULA, SM_BODY_HUMERUS, S
 #define SM_ENUM_ARTICULATION_(id, name) SM_ARTICULATION_##id,
 enum { SM_ARTICULATION_TABLE(SM_ENUM_ARTICULATION_) SM_NARTICULATION };
 #undef SM_ENUM_ARTICULATION_
-/* Scapulothoracic contact sites, the six rhythm angles and the most points of a drawn muscle path. */
+/* Scapulothoracic contact sites and the most points of a drawn muscle path. */
 enum { SM_CONTACT_SUPERIOR = 0, SM_CONTACT_INFERIOR, SM_NCONTACT };
 #define SM_MAXPATH 32
 

@@ -142,7 +142,7 @@ struct sm_data {
     char message[256];
 };
 
-/* Stages of one frame, in call order (frame.c). Each takes (const model, data). */
+/* Stages of one frame, in the order sm_step (model.c) calls them. Each takes (const model, data). */
 sm_status sm_check_input(const sm_model* m, sm_data* d, const sm_input* in);
 void sm_kinematics(const sm_model* m, sm_data* d);
 void sm_muscle_geometry(const sm_model* m, sm_data* d);
