@@ -16,10 +16,7 @@ target_compile_options(shoulder_core PRIVATE -Wall -Wextra -Werror -pedantic -O3
 target_link_libraries(shoulder_core PRIVATE m)
 
 if(SKBUILD)
+  # The rest of the package is its folder: shoulder_fmu/fmu_build, shoulder_fmu/data/bones and the adapters are
+  # symbolic links to the repository's folders (pyproject.toml), which a wheel copies.
   install(TARGETS shoulder_core LIBRARY DESTINATION shoulder_fmu)
-  install(DIRECTORY fmu_build/ DESTINATION shoulder_fmu/fmu_build PATTERN "build*" EXCLUDE)
-  install(DIRECTORY data/bones DESTINATION shoulder_fmu/data)
-  # adapters/3dsspp is not a valid module name: it is installed as shoulder_fmu.adapters.threedsspp
-  install(DIRECTORY adapters/3dsspp/ DESTINATION shoulder_fmu/adapters/threedsspp PATTERN "__pycache__" EXCLUDE)
-  install(DIRECTORY adapters/jack/ DESTINATION shoulder_fmu/adapters/jack PATTERN "__pycache__" EXCLUDE)
 endif()

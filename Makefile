@@ -29,16 +29,23 @@ $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
 
-# Reinstall the package (builds the native core) whenever a source file changed.
+# The development install: editable (pyproject.toml), so Python runs this checkout's files and an import of the
+# package rebuilds the native core after a C edit. Installed again when the build's configuration changes or a
+# Python file is added, moved or removed (the install maps the files it was made with; the stamp lists them). The
+# build runs in this environment (--no-build-isolation), which therefore holds pyproject.toml's build requirements.
+PYTHON_FILES := find shoulder_fmu adapters -name '*.py' | sort
 install: system-deps $(BIN)/python
-	@if [ ! -f $(STAMP) ] || [ -n "$$(find pyproject.toml CMakeLists.txt shoulder_fmu adapters fmu_build data -newer $(STAMP) -type f 2>/dev/null | head -1)" ]; then \
-	  $(BIN)/pip install -q ".[test]" && touch $(STAMP); \
+	@if [ ! -f $(STAMP) ] || [ -n "$$(find pyproject.toml CMakeLists.txt -newer $(STAMP))" ] || \
+	    [ "$$($(PYTHON_FILES))" != "$$(cat $(STAMP))" ]; then \
+	  $(BIN)/python -c 'import tomllib; print(*tomllib.load(open("pyproject.toml", "rb"))["build-system"]["requires"])' \
+	    | tr ' ' '\n' > $(VENV)/build-requirements.txt && \
+	  $(BIN)/pip install -q -r $(VENV)/build-requirements.txt && \
+	  $(BIN)/pip install -q --no-build-isolation --editable ".[test]" && $(PYTHON_FILES) > $(STAMP); \
 	fi
 
-# Regenerate the geometry tables from data/ (shoulder_fmu/authoring/geometry.py), then rebuild the core with them.
+# Regenerate the geometry tables from data/ (shoulder_fmu/authoring/geometry.py); the next import rebuilds the core.
 geometry: install
-	cd / && $(CURDIR)/$(BIN)/python -m shoulder_fmu.authoring.geometry --repo $(CURDIR)
-	$(MAKE) install
+	$(BIN)/python -m shoulder_fmu.authoring.geometry --repo $(CURDIR)
 
 clean:
 	rm -rf build $(VENV)

@@ -4,17 +4,20 @@ declared here once. Arrays cross the boundary as numpy buffers without copies.""
 from __future__ import annotations
 
 import ctypes
-import pathlib
+import importlib.util
 
 import numpy as np
 
-_LIB_PATH = pathlib.Path(__file__).with_name("libshoulder_core.so")
-if not _LIB_PATH.exists():
+# The built core, located like a module of the package (find_spec only finds the file; it is not imported): inside
+# the package in a wheel, in the build tree in the development install (make install: an editable install), where
+# the lookup first rebuilds it if a C source changed.
+_LIB_SPEC = importlib.util.find_spec("shoulder_fmu.libshoulder_core")
+if _LIB_SPEC is None:
     raise ImportError(
-        f"the native core {_LIB_PATH} is missing: install the package with `pip install .` "
-        "(importing from a source checkout without building does not work)"
+        "the native core libshoulder_core.so was not built: install the package (`make install` in a checkout, "
+        "or `pip install .`); a checkout that was not installed cannot be imported"
     )
-lib = ctypes.CDLL(str(_LIB_PATH))
+lib = ctypes.CDLL(_LIB_SPEC.origin)
 
 # Status codes (sm_status), same order as fmi2Status.
 OK, WARNING, DISCARD, ERROR = 0, 1, 2, 3

@@ -10,7 +10,7 @@ import pytest
 
 from support import make_task
 
-# the installed console script (python -m from the checkout would import the unbuilt sources)
+# the console script pyproject.toml declares, as a user runs it
 CLI = [str(pathlib.Path(sys.executable).with_name("shoulder-fmu"))]
 
 

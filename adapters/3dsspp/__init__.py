@@ -1,4 +1,4 @@
-"""3DSSPP batch and export files (SPEC 6.1-6.2); installed as ``shoulder_fmu.adapters.threedsspp``.
+"""3DSSPP batch and export files (SPEC 6.1-6.2); the package ``shoulder_fmu.adapters.threedsspp``.
 
     >>> from shoulder_fmu.adapters.threedsspp import read_batch, write_batch, read_export
 """

@@ -1,4 +1,4 @@
-"""Jack / Process Simulate exports (SPEC 6.3); installed as ``shoulder_fmu.adapters.jack``.
+"""Jack / Process Simulate exports (SPEC 6.3); the package ``shoulder_fmu.adapters.jack``.
 
     >>> from shoulder_fmu.adapters.jack import read_process_simulate, read_bvh_task, load_mapping
 """
