@@ -1,7 +1,7 @@
 """Authoring of the geometry module's parameters from the reference data (``data/``): one command,
 
-    make geometry      # = python -m shoulder_fmu.authoring.geometry --repo . with the installed package, then
-                       #   rebuilds the core with the new tables
+    make geometry      # = python -m shoulder_fmu.authoring.geometry --repo . (the next import of the package
+                       #   rebuilds the core with the new tables)
 
 writes ``shoulder_fmu/core/src/geometry_tables.c`` (the constant tables the native core reads), the provenance
 tables ``shoulder_fmu/data/geometry_muscles.csv``, ``geometry_parameters.csv`` and ``rhythm_fit.csv``, and
