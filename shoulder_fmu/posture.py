@@ -2,7 +2,9 @@
 study, 2.5.1): trunk upright, wrist straight, forearm mid-position, and the arm as a two-link chain from the GH
 centre to the grip centre. Of the circle of possible elbow positions the rule takes the lowest one that is not
 medial of the shoulder (the upper arm stays beside the trunk instead of passing into it): the elbow hangs as low
-as the hand allows, the choice of a standing worker holding a load (an assumption; docs/studies.md)."""
+as the hand allows, the choice of a standing worker holding a load (an assumption; docs/studies.md).
+
+Also the other way: the joint locations of a task's postures, which the adapters write (3DSSPP, BVH)."""
 
 from __future__ import annotations
 
@@ -14,7 +16,7 @@ from shoulder_fmu.errors import InputError
 from shoulder_fmu.kinematics import humerothoracic_from_vectors, thorax_matrix
 from shoulder_fmu.model import Options, ShoulderModel
 from shoulder_fmu.subject import Subject
-from shoulder_fmu.task import INPUT_COLUMNS
+from shoulder_fmu.task import INPUT_COLUMNS, posture_and_load
 
 _GH = [i for i, r in enumerate(nat.OUTPUTS) if r["name"] == "gh_position_x"][0]
 _GRIP = [i for i, r in enumerate(nat.OUTPUTS) if r["name"] == "grip_position_x"][0]
@@ -99,3 +101,15 @@ def load_holding_task(subject: Subject, loads_N=(0, 20, 40, 60, 80, 100), grip_g
     posture = reach_posture(subject, grip_global_m)
     rows = [{"time_s": float(i), **posture, "hand_force_z_N": -float(load)} for i, load in enumerate(loads_N)]
     return pd.DataFrame(rows)
+
+
+def joint_locations_from_task(task: pd.DataFrame, subject: Subject, side: str) -> dict[str, np.ndarray]:
+    """Global (n, 3) positions in m of the shoulder (GH), elbow, wrist and grip centre for every frame of a
+    validated task, from the native core's forward kinematics."""
+    model = ShoulderModel(subject, Options(side=side, dynamics=False))
+    inputs = np.zeros((len(task), nat.NINPUT_DOUBLES))
+    inputs[:, : nat.NIN] = posture_and_load(task)
+    out, _ = model.run(inputs)
+    names = [r["name"] for r in nat.OUTPUTS]
+    return {joint: out[:, names.index(f"{joint}_position_x"): names.index(f"{joint}_position_x") + 3]
+            for joint in ("gh", "elbow", "wrist", "grip")}

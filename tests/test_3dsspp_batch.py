@@ -10,7 +10,7 @@ import pytest
 
 import shoulder_fmu as sf
 from shoulder_fmu.adapters.threedsspp import read_batch, write_batch
-from shoulder_fmu.adapters.threedsspp.segments import joint_locations_from_task
+from shoulder_fmu.posture import joint_locations_from_task
 from support import REPO, make_task
 
 FIXTURES = REPO / "tests" / "fixtures" / "3dsspp"

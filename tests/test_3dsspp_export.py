@@ -8,7 +8,7 @@ import pytest
 import shoulder_fmu as sf
 from shoulder_fmu.analysis import OUTPUT_COLUMNS
 from shoulder_fmu.adapters.threedsspp import read_export, segment_angles
-from shoulder_fmu.adapters.threedsspp.segments import joint_locations_from_task
+from shoulder_fmu.posture import joint_locations_from_task
 from support import REPO
 
 FIXTURES = REPO / "tests" / "fixtures" / "3dsspp"

@@ -10,7 +10,7 @@ import shoulder_fmu as sf
 from shoulder_fmu.adapters.jack import (DEFAULT_MAPPING, load_mapping, read_bvh, read_bvh_task, read_process_simulate,
                                         write_bvh_task)
 from shoulder_fmu.adapters.jack.bvh import WRITER_AXES
-from shoulder_fmu.adapters.threedsspp.segments import joint_locations_from_task
+from shoulder_fmu.posture import joint_locations_from_task
 from shoulder_fmu.formats import detect_format, read_task_any
 from support import make_task
 

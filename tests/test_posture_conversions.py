@@ -6,7 +6,7 @@ import pytest
 
 import shoulder_fmu as sf
 from shoulder_fmu import kinematics as kin
-from shoulder_fmu.adapters.threedsspp.segments import joint_locations_from_task
+from shoulder_fmu.posture import joint_locations_from_task
 from support import make_task
 
 RNG = np.random.default_rng(3)

@@ -21,12 +21,12 @@ import pandas as pd
 from shoulder_fmu.errors import InputError
 from shoulder_fmu.formats.common import (INCH_M, POUND_FORCE_N, POUND_KG, TaskFile, checked_subject, parse_number,
                                          read_text, task_from_rows)
+from shoulder_fmu.posture import joint_locations_from_task
 from shoulder_fmu.subject import Subject
 
 from .segments import (JOA_NAMES, JOINT_LOCATION_NAMES, SIDE_SEGMENT_ANGLES, STATIC_NOTE, STRAIGHT_ELBOW_NOTE,
-                       TRUNK_ANGLE_NOTE, arm_vectors_from_joint_locations, joint_locations_from_task,
-                       posture_from_segment_angles, posture_from_vectors, segment_angles, trunk_from_3dsspp,
-                       trunk_from_joint_locations)
+                       TRUNK_ANGLE_NOTE, arm_vectors_from_joint_locations, posture_from_segment_angles,
+                       posture_from_vectors, segment_angles, trunk_from_3dsspp, trunk_from_joint_locations)
 
 HEADER = "3DSSPPBATCHFILE"
 ENGLISH, METRIC = 0, 1

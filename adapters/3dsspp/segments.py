@@ -98,22 +98,6 @@ def posture_from_segment_angles(angles: dict, trunk: dict, side: str) -> tuple[d
     return posture_from_vectors(*vectors, angles["hand rotation"], trunk, side)
 
 
-def joint_locations_from_task(task: pd.DataFrame, subject, side: str) -> dict[str, np.ndarray]:
-    """Global (n, 3) positions in m of the shoulder (GH), elbow, wrist and grip centre for every frame of a
-    validated task, from the native core's forward kinematics."""
-    from shoulder_fmu import _native as nat
-    from shoulder_fmu.model import Options, ShoulderModel
-    from shoulder_fmu.task import posture_and_load
-
-    model = ShoulderModel(subject, Options(side=side, dynamics=False))
-    inputs = np.zeros((len(task), nat.NINPUT_DOUBLES))
-    inputs[:, : nat.NIN] = posture_and_load(task)
-    out, _ = model.run(inputs)
-    names = [r["name"] for r in nat.OUTPUTS]
-    return {joint: out[:, names.index(f"{joint}_position_x"): names.index(f"{joint}_position_x") + 3]
-            for joint in ("gh", "elbow", "wrist", "grip")}
-
-
 #: The joint locations of an export's `jnt loc` section, in order (SPEC 6.2); our batch reader takes a LOC
 #: record's first 32 landmarks in the same order (the SPEC gives LOC's count, 39, not its order: an assumption).
 SIDE_JOINTS = ("hand", "wrist", "elbow", "shoulder", "hip", "IT", "knee", "ankle", "heel", "foot centre",

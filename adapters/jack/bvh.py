@@ -382,7 +382,7 @@ SKELETON = (("Hips", -1, "ZXY"), ("Chest", 0, "ZXY"), ("Arm", 1, "ZYX"), ("ForeA
 def write_bvh_task(task: pd.DataFrame, path: str | pathlib.Path, subject, mapping: Mapping | None = None) -> None:
     """Write a task as BVH: a hip root, the chest (thorax) and one arm, with segment lengths from the model
     scaled to ``subject`` (cm), in the mapping's world axes, rest pose = the mapping's rest posture."""
-    from shoulder_fmu.adapters.threedsspp.segments import joint_locations_from_task
+    from shoulder_fmu.posture import joint_locations_from_task
     from shoulder_fmu.task import task_side, validate_task
 
     mapping = mapping or load_mapping()
