@@ -14,9 +14,11 @@ project(ShoulderModelFMU LANGUAGES C)
 set(FMU_MODEL_IDENTIFIER ShoulderModel)
 set(FMU_OUTPUT "${CMAKE_CURRENT_BINARY_DIR}/${FMU_MODEL_IDENTIFIER}.fmu" CACHE FILEPATH "the FMU to write")
 
-# The core: shoulder_fmu/core beside this folder in the repository, ../core in the installed package.
+# The core: shoulder_fmu/core beside this folder in the repository (also when it is reached through the package's
+# link shoulder_fmu/fmu_build), ../core in a wheel.
 if(NOT SM_CORE_DIR)
-  foreach(candidate ${CMAKE_CURRENT_SOURCE_DIR}/../shoulder_fmu/core ${CMAKE_CURRENT_SOURCE_DIR}/../core)
+  get_filename_component(FMU_BUILD_REAL_DIR ${CMAKE_CURRENT_SOURCE_DIR} REALPATH)
+  foreach(candidate ${FMU_BUILD_REAL_DIR}/../shoulder_fmu/core ${FMU_BUILD_REAL_DIR}/../core)
     if(EXISTS ${candidate}/include/shoulder.h)
       get_filename_component(SM_CORE_DIR ${candidate} ABSOLUTE)
       break()
