@@ -18,7 +18,6 @@ def test_the_package_is_this_checkout():
 def test_the_adapters_are_the_repository_folders():
     assert pathlib.Path(threedsspp.__file__).resolve() == REPO / "adapters" / "3dsspp" / "__init__.py"
     assert pathlib.Path(jack.__file__).resolve() == REPO / "adapters" / "jack" / "__init__.py"
-    assert jack.DEFAULT_MAPPING.resolve() == REPO / "adapters" / "jack" / "default_mapping.toml"
 
 
 def test_the_fmu_build_and_the_bones_are_the_repository_folders():

@@ -37,7 +37,7 @@ def _seeds() -> dict[str, bytes]:
     columns = sorted(load_mapping().sources("right"))
     seeds["ps"] = ("time_s," + ",".join(f"{c}_rad" for c in columns) + "\n"
                    + "".join(f"{t}," + ",".join(["0.3"] * len(columns)) + "\n" for t in (0, 0.1))).encode()
-    seeds["mapping"] = (REPO / "adapters" / "jack" / "default_mapping.toml").read_bytes()
+    seeds["mapping"] = (REPO / "shoulder_fmu" / "formats" / "default_mapping.toml").read_bytes()
     return seeds
 
 

@@ -30,8 +30,7 @@ from shoulder_fmu.formats.common import TaskFile, parse_number, read_text, task_
 from shoulder_fmu.kinematics import (humerothoracic_from_vectors, matrix_to_angles, posture_frames,
                                      pronation_from_frames, trunk_angles_from_matrix, wrist_from_frames,
                                      wrist_from_hand_vector)
-
-from .mapping import AXES, POSTURE_COLUMNS, Mapping, load_mapping, world_axes
+from shoulder_fmu.formats.mapping import AXES, POSTURE_COLUMNS, Mapping, load_mapping, world_axes
 
 ROTATIONS = ("Xrotation", "Yrotation", "Zrotation")
 POSITIONS = ("Xposition", "Yposition", "Zposition")

@@ -23,10 +23,9 @@ import pandas as pd
 
 from shoulder_fmu.errors import InputError, InputWarning
 from shoulder_fmu.formats.common import TaskFile, parse_number, read_text
+from shoulder_fmu.formats.mapping import Mapping, load_mapping
 from shoulder_fmu.task import (IGNORE_EXTRA_HINT, INPUT_COLUMNS, TIME_COLUMN, check_unique_columns,
                                unknown_column_message)
-
-from .mapping import Mapping, load_mapping
 
 _ANGLE = re.compile(r".+_rad$")        # <joint>_<rx|ry|rz>_rad, or any source an edited mapping names
 _TRANSLATION = re.compile(r".+_mm$")

@@ -14,6 +14,7 @@ import pathlib
 
 from shoulder_fmu.errors import InputError
 from shoulder_fmu.formats.common import TaskFile, TaskParts
+from shoulder_fmu.formats.mapping import load_mapping
 
 #: format name -> what it is (the --format choices)
 FORMATS = {
@@ -74,7 +75,7 @@ def read_task_any(path: str | pathlib.Path, format: str | None = None, side: str
                   subject_prefix: str | None = None) -> TaskFile:
     """Read a task from any supported file. ``format``: one of FORMATS (default: detected); ``side``: the arm
     to take from files that describe both (default right); ``mapping``: a joint-mapping file for joint-angle
-    tables, BVH and OpenSim coordinates (default: the shipped one, adapters/jack/default_mapping.toml);
+    tables, BVH and OpenSim coordinates (default: the shipped one, shoulder_fmu/formats/default_mapping.toml);
     ``ignore_extra_columns``: leave out the columns of a table that are not task (or joint-angle) columns instead
     of refusing them; ``subject_prefix``: the subject of a marker file whose labels are prefixed ('Derrick' for
     'Derrick:RSHO'; default the only one)."""
@@ -97,15 +98,15 @@ def read_task_any(path: str | pathlib.Path, format: str | None = None, side: str
     if fmt == "opensim":
         from shoulder_fmu.formats.opensim import read_mot_task
 
-        return read_mot_task(path, side=side, mapping=_mapping(mapping) if mapping else None)
+        return read_mot_task(path, side=side, mapping=load_mapping(mapping) if mapping else None)
     if fmt == "process-simulate":
         from shoulder_fmu.adapters.jack import read_process_simulate
 
-        return read_process_simulate(path, _mapping(mapping), side=arm, ignore_extra_columns=ignore_extra_columns)
+        return read_process_simulate(path, load_mapping(mapping), side=arm, ignore_extra_columns=ignore_extra_columns)
     if fmt == "bvh":
         from shoulder_fmu.adapters.jack import read_bvh_task
 
-        return read_bvh_task(path, _mapping(mapping), side=arm)
+        return read_bvh_task(path, load_mapping(mapping), side=arm)
     from shoulder_fmu.formats.markers import markers_to_task, select_subject
 
     if fmt == "trc":
@@ -113,7 +114,7 @@ def read_task_any(path: str | pathlib.Path, format: str | None = None, side: str
     else:
         from shoulder_fmu.formats.c3d import read_c3d as read_markers
     markers, notes = select_subject(read_markers(path), subject_prefix)
-    names = _mapping(mapping)
+    names = load_mapping(mapping)
     read = markers_to_task(markers, side=side, marker_names=names.markers, measurements=names.measurements)
     read.notes[:0] = notes
     return read
@@ -137,9 +138,3 @@ def open_task(path: str | pathlib.Path, format: str | None = None, side: str | N
         return open_mot_task(path, side)
     return TaskParts.of(read_task_any(path, fmt, side, mapping, ignore_extra_columns=ignore_extra_columns,
                                       subject_prefix=subject_prefix))
-
-
-def _mapping(path):
-    from shoulder_fmu.adapters.jack.mapping import load_mapping
-
-    return load_mapping(path)

@@ -131,7 +131,7 @@ def _storage_parts(path, header: dict, names_line: int, names: list[str], rows: 
 def read_mot_task(path: str | pathlib.Path, side: str | None = None, mapping=None) -> TaskFile:
     """A task from a .mot/.sto file whose columns are task inputs (``shoulder_elevation_deg``, or the FMU name
     ``shoulder_elevation`` in degrees when ``inDegrees=yes``, radians otherwise), or any coordinates through a
-    joint mapping (shoulder_fmu.adapters.jack.mapping)."""
+    joint mapping (shoulder_fmu.formats.mapping)."""
     table, header, notes = read_storage(path)
     if mapping is not None:
         read = mapping.apply(table, source=str(path), side=side)

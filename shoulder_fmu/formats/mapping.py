@@ -13,6 +13,7 @@ import pandas as pd
 
 from shoulder_fmu.errors import InputError
 from shoulder_fmu.formats.common import TaskFile, task_from_rows
+from shoulder_fmu.formats.markers import MARKER_NAMES, MEASUREMENTS
 from shoulder_fmu.task import INPUT_COLUMNS, TIME_COLUMN
 
 DEFAULT_MAPPING = pathlib.Path(__file__).with_name("default_mapping.toml")
@@ -128,8 +129,6 @@ def load_mapping(path: str | pathlib.Path | None = None) -> Mapping:
 def _markers_section(section, source: str) -> tuple[dict, dict]:
     """``[markers]``: role = name(s) (tried with the side's R/L prefix or suffix) or { right = ..., left = ... }
     (labels exactly as written); measurements (MEASUREMENTS keys, or right_/left_ ones) in mm; hand = false."""
-    from shoulder_fmu.formats.markers import MARKER_NAMES, MEASUREMENTS
-
     if not isinstance(section, dict):
         raise InputError("expected a table of marker roles and measurements", source=source, field="markers")
     names, measurements = {}, {}
