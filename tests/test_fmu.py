@@ -1003,8 +1003,11 @@ def test_windows_binary_under_wine_cosimulates_as_the_linux_binary(fmu_dir, host
     assert (actual.equilibrium_residual < 1e-8).all() and (expected.equilibrium_residual < 1e-8).all()
     real = [n for n in OUTPUT_NAMES if kinds[n] == "Real" and n != "equilibrium_residual"]
     # relative to each output's range over the reach, or in SI units for outputs that stay below 1 (muscles at
-    # rest carry the solver's 1e-10 N)
+    # rest carry the solver's 1e-10 N); the muscle forces are one vector of the solve, so relative to its largest
+    # (rounding carried through the solver moves a 1 N muscle beside 1 kN ones by nanonewtons)
     scale = expected[real].abs().max().clip(lower=1.0)
+    muscles = [n for n in real if n.startswith("muscle_")]
+    scale[muscles] = scale[muscles].max()
     np.testing.assert_array_less((actual[real] - expected[real]).abs(), 1e-9 * scale + 1e-9 * expected[real].abs())
 
 

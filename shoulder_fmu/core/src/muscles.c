@@ -123,9 +123,20 @@ static void wrap_segment(const sm_model* m, sm_data* d, int strand, const int* w
         hit[0] = wrap_over(m, d, strand, wraps[0], a, b, narc, &w[0]);
     } else if (nw == 2) {
         /* alternate the shortest path over each given the other's tangent point until it settles (without the
-         * drawn arc points), then once more with them */
+         * drawn arc points), then once more with them. The first pass starts where the path left the first
+         * obstacle last frame (the second's stored start, when it is an ellipsoid with one): from a, both
+         * obstacles' ends would move far from their stored ones and start cold every frame. */
         double leave_first[3];
-        v3_copy(leave_first, a);
+        const sm_obstacle* second = &m->obstacle[m->strand[strand].obstacle[wraps[1]]];
+        const double* warm = d->strand_warm[strand][wraps[1]];
+        if (second->kind == SM_OBSTACLE_ELLIPSOID && v3_dot(warm, warm) > 0.5) {
+            double c[3], axes[9];
+            obstacle_pose(d, second, c, axes);
+            m3_tmulv(leave_first, axes, warm + 3);
+            v3_add(leave_first, leave_first, c);
+        } else {
+            v3_copy(leave_first, a);
+        }
         for (int iter = 0; iter <= TWO_OBSTACLE_ITERATIONS; iter++) {
             const int last = iter == TWO_OBSTACLE_ITERATIONS, drawn = last ? narc : 0;
             hit[1] = wrap_over(m, d, strand, wraps[1], leave_first, b, drawn, &w[1]);
