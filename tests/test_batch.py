@@ -182,9 +182,12 @@ def test_ctrl_c_keeps_the_finished_results_and_a_rerun_reuses_them(tmp_path):
     tasks.mkdir()
     for i in range(8):
         reach(400, 5.0 * i).to_csv(tasks / f"reach_{i}.csv", index=False)
-    # Ctrl-C in a terminal: SIGINT to the foreground process group, the client and its worker processes
+    # Ctrl-C in a terminal: SIGINT to the foreground process group, the client and its worker processes. The
+    # command starts with SIGINT's default action, as from a terminal: a suite run in the background of a shell
+    # (`make test &`) ignores SIGINT, and an ignored signal stays ignored in every process started from it
     proc = subprocess.Popen([CLI, "batch", str(tasks), "-o", str(out), "--subject", "5F,50F,50M,95M", "-j", "2",
-                             "--no-progress"], start_new_session=True, stderr=subprocess.PIPE, text=True)
+                             "--no-progress"], start_new_session=True, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 120
     while not list(out.glob("results/*/*/result.parquet")) and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.01)
