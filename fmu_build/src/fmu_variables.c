@@ -1,4 +1,4 @@
-/* fmu_variables.c - the FMU's variable table (see fmu_variables.h), its parameters and its GUID. */
+/* fmu_variables.c - the FMU's variable table (see fmu_variables.h) and its GUID. */
 #include <stdio.h>
 #include <string.h>
 
