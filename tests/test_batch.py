@@ -1,8 +1,10 @@
 """shoulder-fmu batch: many tasks x subjects locally and on a Dask cluster on loopback; failures reported, the
 others kept; reruns skip finished work; results written atomically (docs/batch.md)."""
 
+import operator
 import os
 import pathlib
+import pickle
 import signal
 import subprocess
 import sys
@@ -200,6 +202,32 @@ def test_ctrl_c_keeps_the_finished_results_and_a_rerun_reuses_them(tmp_path):
     result = run_batch(collect_tasks([tasks]), parse_subjects(["5F,50F,50M,95M"]), output=out, workers=2)
     assert (result.index.status == "ok").all() and len(result.index) == 32
     assert len(finished) <= result.index.reused.sum() < 32  # what was written before Ctrl-C is not computed again
+
+
+def test_local_workers_hand_results_over_in_files_and_only_their_names_cross_the_pipe():
+    # a worker killed while writing a large result to the pool's pipe left half a message, which CPython's pool
+    # waits for forever: results go through files, and what crosses the pipe fits in one atomic write
+    import select
+    from concurrent.futures.process import _ResultItem
+
+    from shoulder_fmu.batch.executors import LocalExecutor, handed_over_in_a_file
+
+    executor = LocalExecutor(1)
+    executor.start()
+    folder = pathlib.Path(executor._folder)
+    try:
+        big = executor.submit(np.arange, 1_000_000)  # 8 MB
+        bad = executor.submit(operator.truediv, 1, 0)
+        np.testing.assert_array_equal(big.result(timeout=120), np.arange(1_000_000))
+        with pytest.raises(ZeroDivisionError):  # a worker's exception is the future's, as before
+            bad.result(timeout=120)
+        assert not list(folder.iterdir())  # each file removed once read
+        name = handed_over_in_a_file(str(folder), np.arange, 1_000_000)
+        assert len(pickle.dumps(_ResultItem(2**31, result=name))) < select.PIPE_BUF
+        os.unlink(name)
+    finally:
+        executor.close()
+    assert not folder.exists()
 
 
 def test_workers_start_with_the_package_imported_even_from_a_source_checkout(tmp_path):

@@ -7,6 +7,9 @@ from __future__ import annotations
 import concurrent.futures
 import multiprocessing
 import os
+import pickle
+import shutil
+import tempfile
 
 import shoulder_fmu
 from shoulder_fmu.batch.worker import worker_version
@@ -40,15 +43,46 @@ def start_forkserver(context) -> None:
             os.environ["PYTHONSAFEPATH"] = saved
 
 
+def handed_over_in_a_file(folder: str, fn, *args) -> str:
+    """Worker side of ``LocalExecutor.submit``: ``fn(*args)`` pickled into a file of ``folder``; its name is what
+    the pool sends back. A pool's result is one message on a pipe shared by the workers: a worker killed while it
+    writes a large one (a result table: hundreds of kB, many writes) leaves half a message, which CPython's
+    ProcessPoolExecutor then waits for forever, so the batch hangs instead of restarting the pool. A message this
+    short is written at once (below the pipe's atomic size, PIPE_BUF), whole or not at all."""
+    result = fn(*args)
+    descriptor, path = tempfile.mkstemp(dir=folder, suffix=".pickle")
+    with os.fdopen(descriptor, "wb") as file:
+        pickle.dump(result, file, protocol=pickle.HIGHEST_PROTOCOL)
+    return path
+
+
+def _taken_from_file(inner: concurrent.futures.Future, outer: concurrent.futures.Future) -> None:
+    """Client side: ``outer`` gets the result ``inner``'s worker left in its file (removed), or its exception."""
+    try:
+        path = inner.result()
+    except BaseException as exc:
+        outer.set_exception(exc)
+        return
+    try:
+        with open(path, "rb") as file:
+            outer.set_result(pickle.load(file))
+    except BaseException as exc:
+        outer.set_exception(exc)
+    finally:
+        os.unlink(path)
+
+
 class LocalExecutor:
     """Worker processes on this machine (forkserver: each worker starts from a clean process with the package
-    imported once). A worker that dies breaks the pool; the runner then starts a new one."""
+    imported once). A worker that dies breaks the pool; the runner then starts a new one. Results come back in
+    files of a scratch folder (``handed_over_in_a_file``), so that a dying worker cannot hang the pool."""
 
     name = "local"
 
     def __init__(self, workers: int):
         self.workers = workers
         self._pool = None
+        self._folder = None
 
     def warm(self):
         """Start the forkserver now (it imports the package while the client reads the tasks)."""
@@ -58,9 +92,13 @@ class LocalExecutor:
         context = multiprocessing.get_context("forkserver")
         start_forkserver(context)
         self._pool = concurrent.futures.ProcessPoolExecutor(self.workers, mp_context=context)
+        self._folder = tempfile.mkdtemp(prefix="shoulder_fmu_batch_")
 
     def submit(self, fn, *args):
-        return self._pool.submit(fn, *args)
+        outer = concurrent.futures.Future()
+        inner = self._pool.submit(handed_over_in_a_file, self._folder, fn, *args)
+        inner.add_done_callback(lambda done: _taken_from_file(done, outer))
+        return outer
 
     def broken(self, exc: BaseException) -> bool:
         return isinstance(exc, concurrent.futures.process.BrokenProcessPool)
@@ -73,6 +111,9 @@ class LocalExecutor:
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
+        if self._folder is not None:  # the files of workers killed after writing them
+            shutil.rmtree(self._folder, ignore_errors=True)
+            self._folder = None
 
 
 class DaskExecutor:
