@@ -5,13 +5,29 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 DEBS   := cmake libosmesa6 libegl1 libegl-mesa0 poppler-utils valgrind wine64 llvm
 
-.PHONY: example test setup system-deps install clean geometry
+.PHONY: example test lint setup system-deps install clean geometry
 
 example: install
 	$(BIN)/shoulder-fmu example -o renders
 
 test: install
 	$(BIN)/pytest -q tests
+
+# Style: ruff (lint and format, pyproject.toml) on the Python, clang-format (.clang-format) on the C; the generated
+# geometry_tables.c is left to its generator. Pinned: their output is the style. `make lint FIX=1` rewrites the
+# files instead of checking them.
+C_SOURCES = $(filter-out %/geometry_tables.c,$(shell git ls-files '*.c' '*.h'))
+lint: $(BIN)/python
+	@$(BIN)/pip install -q ruff==0.17.7 clang-format==23.1.5
+ifdef FIX
+	$(BIN)/ruff check --fix .
+	$(BIN)/ruff format .
+	$(BIN)/clang-format -i $(C_SOURCES)
+else
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+	$(BIN)/clang-format --dry-run --Werror $(C_SOURCES)
+endif
 
 setup: install
 
