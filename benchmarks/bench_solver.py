@@ -87,7 +87,7 @@ def measure(n_problems: int = 40, repeats: int = 30) -> dict[str, tuple[float, f
     for backend, label, count in (("native", "native via solvers.solve", repeats), ("osqp", "osqp (SQP)", 1),
                                   ("cvxpy", "cvxpy + Clarabel", 1)):
         cold = [dataclasses.replace(p, x0=None) for p in nearby]
-        times = [median_time(lambda p=p: solvers.solve(p, backend), count) for p in cold]
+        times = [median_time(lambda p=p, backend=backend: solvers.solve(p, backend), count) for p in cold]
         rows[label] = (statistics.median(times), statistics.median(solvers.solve(p, backend).iterations for p in cold))
     return rows
 

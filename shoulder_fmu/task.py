@@ -190,7 +190,9 @@ def validate_task(table: pd.DataFrame, source: str = "task", header_lines: int |
         raise InputError(f"{unknown_column_message(unknown[0])} ({IGNORE_EXTRA_HINT})", source=source,
                          line=header_lines, field=unknown[0])
     if unknown:
-        warnings.warn(f"{source}: column(s) {', '.join(unknown)} are not task columns: left out", InputWarning)
+        # stacklevel 1: where a warning is issued is its kind (validate_chunks keeps one of each kind)
+        warnings.warn(f"{source}: column(s) {', '.join(unknown)} are not task columns: left out", InputWarning,
+                      stacklevel=1)
     missing = [c for c in REQUIRED_COLUMNS if c not in table.columns]
     if missing:
         raise InputError(f"missing column(s) {', '.join(missing)}: a task needs at least the humerothoracic plane of "
@@ -300,7 +302,7 @@ def _warn_if_radians(task: pd.DataFrame, given: list[str], source: str) -> None:
     largest = task[given].abs().max()
     if 0.2 <= largest.max() <= np.pi + 1e-9:
         warnings.warn(f"{source}: every angle is within +-3.15 (the largest {largest.max():.3g} in {largest.idxmax()}):"
-                      " these look like radians, but task angles are in degrees", InputWarning)
+                      " these look like radians, but task angles are in degrees", InputWarning, stacklevel=1)
 
 
 def _warn_if_trunk_doubtful(task: pd.DataFrame, where) -> None:
@@ -319,7 +321,7 @@ def _warn_if_trunk_doubtful(task: pd.DataFrame, where) -> None:
         warnings.warn(f"{at}: trunk flexion {flexed:.1f} deg, lateral bend {bent:.1f} deg about the body's "
                       f"own axes ({len(doubtful)} of {len(task)} frames beyond flexion {lo:g} to {hi:g} deg or bend "
                       f"+-{TRUSTED_TRUNK_BEND_DEG:g} deg): computed, but the model's shoulder rhythm comes from "
-                      "standing trials, so its results there are doubtful", InputWarning)
+                      "standing trials, so its results there are doubtful", InputWarning, stacklevel=1)
 
 
 def _check_ranges(table: pd.DataFrame, where) -> None:

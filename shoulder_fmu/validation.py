@@ -378,8 +378,8 @@ def variant_rows(runs: list[Run]) -> list[str]:
     for (variant, girdle), group in _groups(elevating, lambda r: (r.variant, r.girdle)).items():
         t = targets(group)
         r_targets = [ok for target in t[:len(CORRELATION_ELEMENTS)] for _, _, ok in target.values]
-        ratio = lambda name, motions: ", ".join(_number(r.muscles.at[name, "ratio"]) for r in group  # noqa: E731
-                                                if r.motion in motions)
+        ratio = lambda name, motions, group=group: ", ".join(_number(r.muscles.at[name, "ratio"]) for r in group
+                                                             if r.motion in motions)
         at_90 = ", ".join(_number(r.gh_at_90(), 1) for r in group if r.motion == "ABD")
         lines.append(f"| {variant} | {girdle} | {at_90} | {sum(r_targets)} of {len(r_targets)} | {ratio('anterior_deltoid', ('FLX',))} | "
                      f"{ratio('supraspinatus', ('ABD', 'FLX'))} |")

@@ -73,7 +73,7 @@ def test_a_3dsspp_batch_file_runs_end_to_end(tmp_path, run):
     # the hand load adds (grip - GH) x F + M to the shoulder moment
     task = read_task_any(FIXTURES / "3dsspp" / "reach_metric.txt").task
     for i in range(len(task)):
-        xyz = lambda t, stem, unit: t.loc[i, [f"{stem}_{a}_{unit}" for a in "xyz"]].to_numpy(float)
+        xyz = lambda t, stem, unit, i=i: t.loc[i, [f"{stem}_{a}_{unit}" for a in "xyz"]].to_numpy(float)
         arm = xyz(loaded, "grip_position", "m") - xyz(loaded, "gh_position", "m")
         expected = np.cross(arm, xyz(task, "hand_force", "N")) + xyz(task, "hand_moment", "Nm")
         np.testing.assert_allclose(xyz(loaded, "shoulder_moment", "Nm") - xyz(unloaded, "shoulder_moment", "Nm"),

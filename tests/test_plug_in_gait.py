@@ -149,7 +149,7 @@ def independent_angles(markers: Markers, who: str, side: str, frames: np.ndarray
     elb, wrist, d = p(f"{s}ELB"), (p(f"{s}WRA") + p(f"{s}WRB")) / 2, 0.042
     elevation, flexion = [], []
     for k in range(len(frames)):
-        def conditions(j):
+        def conditions(j, k=k):
             e = elb[k] - j
             return [np.linalg.norm(e) - d, np.dot(e, gh[k] - j) / 0.3, np.dot(e, wrist[k] - j) / 0.3]
         normal = np.cross(gh[k] - elb[k], wrist[k] - elb[k])

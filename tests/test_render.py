@@ -359,7 +359,7 @@ def test_all_views_of_a_picture_have_one_scale(renderer, analysed, name):
 def test_arrow_values_are_written_where_nothing_is_drawn(renderer, analysed, name):
     state = analysed[name]
     figure = renderer.figure(state, ("front", "side", "top"), (900, 675))
-    for view, (x, y, w, h), drawn, labels in figure.cells:
+    for view, (x, y, _, _), drawn, labels in figure.cells:
         assert sorted(text for text, _ in labels) == sorted(
             [f"GH {np.linalg.norm(state.gh_force):.0f} N", f"hand {np.linalg.norm(state.hand_force):.0f} N"])
         for text, (x0, y0, x1, y1) in labels:

@@ -340,7 +340,7 @@ def test_cli_critical_rule_is_named_on_page_one(tmp_path, job, capsys):
                  "--critical", "moment", "--size", "420x300"]) == 0
     first = " ".join(pdf_pages(tmp_path / "m.pdf")[0].split())
     k = int(np.argmax(np.linalg.norm(result[summary.MOMENT_COLUMNS].to_numpy(), axis=1)))
-    assert f"Critical frame, the frame of the largest external shoulder moment (--critical gh," in first
+    assert "Critical frame, the frame of the largest external shoulder moment (--critical gh," in first
     assert f"t = {task.time_s[k]:.2f} s (frame {k})" in first
     with pytest.raises(SystemExit):  # a frame index and a rule exclude each other
         main(["report", str(tmp_path / "reach.csv"), "--critical", "margin", "--frame", "1"])

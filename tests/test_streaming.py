@@ -417,7 +417,7 @@ def test_capable_on_a_long_task_gets_each_workers_summary_from_the_streamed_runs
     result = capability(path, 2, 50.0, seed=2, workers=2)
     workers = result.workers.set_index("worker")
     assert (workers.status == "ok").all() and (workers.frames == len(task)).all()
-    for worker, row in workers.iterrows():
+    for _, row in workers.iterrows():
         subject = sf.Subject(row.stature_m, row.mass_kg, row.sex)
         options = Options(strength_scale=row.strength_scale)
         whole = RunSummary.of_table(sf.analyze(task, subject, options))

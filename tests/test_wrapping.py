@@ -55,7 +55,8 @@ def ellipsoid(wrap, tmp_path_factory):
     v3, m9, warm9 = ctypes.c_double * 3, ctypes.c_double * 9, ctypes.c_double * 9
     so.sm_wrap_ellipsoid.argtypes = [ctypes.POINTER(WrapPath), v3, v3, v3, m9, v3, ctypes.POINTER(warm9), ctypes.c_int]
 
-    def solve(a, b, radii, axes=np.eye(3), c=np.zeros(3), warm=None):
+    def solve(a, b, radii, axes=None, c=None, warm=None):
+        axes, c = np.eye(3) if axes is None else axes, np.zeros(3) if c is None else c
         w = WrapPath()
         state = warm9(*(warm if warm is not None else np.zeros(9)))
         hit = so.sm_wrap_ellipsoid(ctypes.byref(w), v3(*a), v3(*b), v3(*c), m9(*np.ravel(axes)), v3(*radii),

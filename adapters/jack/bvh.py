@@ -402,7 +402,7 @@ def write_bvh_task(task: pd.DataFrame, path: str | pathlib.Path, subject, mappin
     rest = _rest_frames(posture)
     lines = ["HIERARCHY"]
     depth = 0
-    for k, (name, parent, order) in enumerate(SKELETON):
+    for k, (name, _parent, order) in enumerate(SKELETON):
         full = name if k < 2 else prefix + name
         pad = "  " * depth
         channels = ([f"{a}position" for a in "XYZ"] if k == 0 else []) + [f"{a}rotation" for a in order]

@@ -54,7 +54,7 @@ def read_joint_angle_table(path: str | pathlib.Path, ignore_extra_columns: bool 
                          f"({IGNORE_EXTRA_HINT})", source=source, line=header_line, field=extra[0])
     if extra:
         warnings.warn(f"{source}: column(s) {', '.join(extra)} are not joint-angle or task columns: left out",
-                      InputWarning)
+                      InputWarning, stacklevel=1)
     if not body:
         raise InputError("no rows after the header", source=source, line=header_line)
     data = np.empty((len(body), len(names)))

@@ -389,7 +389,7 @@ def _strand(models, poses, frames, parts, obstacles: list[Obstacle], element: st
             owner.append((part, j))
         desc.append(f"{source.split('/')[0]} {muscle} points {indices[0] + 1}-{indices[-1] + 1} of {len(mu.points)}")
     wraps = []
-    for part, (source, muscle, taken, *kept) in enumerate(parts):
+    for part, (source, muscle, _taken, *kept) in enumerate(parts):
         for pw in models[source].muscles[muscle].wraps:
             if kept and pw.wrap not in kept[0]:
                 continue

@@ -183,9 +183,10 @@ class Model:
                     kind = {"WrapSphere": "sphere", "WrapCylinder": "cylinder", "WrapEllipsoid": "ellipsoid"}.get(w.tag)
                     if kind is None:
                         continue
-                    size = {"sphere": lambda: _floats(w.findtext("radius")),
-                            "cylinder": lambda: np.r_[_floats(w.findtext("radius")), _floats(w.findtext("length"))],
-                            "ellipsoid": lambda: _floats(w.findtext("dimensions"))}[kind]()
+                    if kind == "cylinder":
+                        size = np.r_[_floats(w.findtext("radius")), _floats(w.findtext("length"))]
+                    else:
+                        size = _floats(w.findtext("radius" if kind == "sphere" else "dimensions"))
                     self.wraps[w.get("name")] = WrapObject(w.get("name"), body.get("name"), kind,
                                                            body_fixed_xyz(_floats(w.findtext("xyz_body_rotation"))),
                                                            _floats(w.findtext("translation")), size,

@@ -125,7 +125,7 @@ def _storage_parts(path, header: dict, names_line: int, names: list[str], rows: 
         for start in range(done, len(table), rows):
             yield table.iloc[start : start + rows]
     for note in notes:
-        warnings.warn(f"{path}: {note}", InputWarning)
+        warnings.warn(f"{path}: {note}", InputWarning, stacklevel=1)
 
 
 def read_mot_task(path: str | pathlib.Path, side: str | None = None, mapping=None) -> TaskFile:

@@ -15,7 +15,7 @@ import pandas as pd
 from shoulder_fmu.analysis import analyze
 from shoulder_fmu.model import Options
 from shoulder_fmu.studies import reaches
-from shoulder_fmu.studies.common import (COLOURS, FORCE_COLUMNS, MUSCLES, Finding, active, figure, forces, label, names,
+from shoulder_fmu.studies.common import (COLOURS, FORCE_COLUMNS, MUSCLES, Finding, active, forces, label, names,
                                          posture_row, save, write_csv)
 from shoulder_fmu.subject import Subject
 
