@@ -18,15 +18,23 @@
 
 /* ---- the call-sequence state table ---------------------------------------------------------------------- */
 enum {
-    INSTANTIATED = 1 << 0, INITIALIZATION_MODE = 1 << 1, STEP_COMPLETE = 1 << 2, STEP_IN_PROGRESS = 1 << 3,
-    STEP_FAILED = 1 << 4, STEP_CANCELED = 1 << 5, TERMINATED = 1 << 6, ERROR_STATE = 1 << 7
+    INSTANTIATED = 1 << 0,
+    INITIALIZATION_MODE = 1 << 1,
+    STEP_COMPLETE = 1 << 2,
+    STEP_IN_PROGRESS = 1 << 3,
+    STEP_FAILED = 1 << 4,
+    STEP_CANCELED = 1 << 5,
+    TERMINATED = 1 << 6,
+    ERROR_STATE = 1 << 7
 };
-#define ANY_STATE (INSTANTIATED | INITIALIZATION_MODE | STEP_COMPLETE | STEP_FAILED | STEP_CANCELED | TERMINATED | ERROR_STATE)
-#define AFTER_INIT (INITIALIZATION_MODE | STEP_COMPLETE | STEP_FAILED | STEP_CANCELED | TERMINATED | ERROR_STATE)
-#define SETTABLE (INSTANTIATED | INITIALIZATION_MODE | STEP_COMPLETE)
+#define ANY_STATE                                                                                                      \
+    (INSTANTIATED | INITIALIZATION_MODE | STEP_COMPLETE | STEP_FAILED | STEP_CANCELED | TERMINATED | ERROR_STATE)
+#define AFTER_INIT   (INITIALIZATION_MODE | STEP_COMPLETE | STEP_FAILED | STEP_CANCELED | TERMINATED | ERROR_STATE)
+#define SETTABLE     (INSTANTIATED | INITIALIZATION_MODE | STEP_COMPLETE)
 #define STATUS_QUERY (STEP_COMPLETE | STEP_IN_PROGRESS | STEP_FAILED | TERMINATED)
 
 /* X(function, states in which it may be called) */
+// clang-format off
 #define CALL_TABLE(X)                                                                                       \
     X(SetDebugLogging, ANY_STATE | STEP_IN_PROGRESS) X(SetupExperiment, INSTANTIATED)                        \
     X(EnterInitializationMode, INSTANTIATED) X(ExitInitializationMode, INITIALIZATION_MODE)                  \
@@ -40,11 +48,15 @@ enum {
     X(DoStep, STEP_COMPLETE) X(CancelStep, STEP_IN_PROGRESS) X(GetStatus, STATUS_QUERY)                     \
     X(GetRealStatus, STATUS_QUERY) X(GetIntegerStatus, STATUS_QUERY) X(GetBooleanStatus, STATUS_QUERY)      \
     X(GetStringStatus, STATUS_QUERY)
+// clang-format on
 
 #define CALL_ID_(fn, states) CALL_##fn,
 enum { CALL_TABLE(CALL_ID_) NCALL };
 #define CALL_ROW_(fn, states) {"fmi2" #fn, states},
-static const struct { const char* name; unsigned states; } CALLS[NCALL] = {CALL_TABLE(CALL_ROW_)};
+static const struct {
+    const char* name;
+    unsigned states;
+} CALLS[NCALL] = {CALL_TABLE(CALL_ROW_)};
 
 static const char* state_name(int state) {
     switch (state) {
@@ -73,7 +85,7 @@ typedef struct {
     double input_derivative[2][SM_NQ];
     int has_input_derivative[2][SM_NQ];
     double outputs[SM_NOUT];
-    int outputs_stale;           /* inputs or parameters set since the outputs were computed */
+    int outputs_stale; /* inputs or parameters set since the outputs were computed */
 } fmu_state;
 
 typedef struct {
@@ -85,10 +97,10 @@ typedef struct {
     sm_data* pending_data;
     sm_data* data; /* the core's data after the last completed step (warm start) */
     sm_model* model;
-    sm_options model_parameters;     /* the parameters model was made from */
+    sm_options model_parameters; /* the parameters model was made from */
     fmi2CallbackFunctions callbacks;
     char* name;
-    int logging_on;                  /* fmi2Instantiate's loggingOn, restored by fmi2Reset */
+    int logging_on; /* fmi2Instantiate's loggingOn, restored by fmi2Reset */
     int log_enabled[FMU_NLOG];
 } instance;
 
@@ -135,7 +147,8 @@ static void log_line(instance* in, fmi2Status status, int category, const char* 
     va_start(ap, fmt);
     format_message(message, sizeof message, fmt, ap);
     va_end(ap);
-    in->callbacks.logger(in->callbacks.componentEnvironment, in->name, status, fmu_log_category_name(category), message);
+    in->callbacks.logger(in->callbacks.componentEnvironment, in->name, status, fmu_log_category_name(category),
+                         message);
 }
 
 #define log_error(in, ...) log_line(in, fmi2Error, FMU_LOG_ERROR, __VA_ARGS__)
@@ -149,10 +162,12 @@ static int allowed(instance* in, int call) {
     return 1;
 }
 
+// clang-format off
 #define GUARD(fn)                                          \
     instance* in = (instance*)c;                           \
     if (!allowed(in, CALL_##fn)) return fmi2Error;         \
     log_line(in, fmi2OK, FMU_LOG_CALLS, "fmi2" #fn "()")
+// clang-format on
 
 static void set_start_values(instance* in) {
     memset(&in->s, 0, sizeof in->s);
@@ -203,7 +218,8 @@ static fmi2Status compute_frame(instance* in, const char* caller) {
     memcpy(frame.hand_force, in->s.inputs + SM_IN_HAND_FORCE_X, sizeof frame.hand_force);
     memcpy(frame.hand_moment, in->s.inputs + SM_IN_HAND_MOMENT_X, sizeof frame.hand_moment);
     in->pending_filter = in->s.filter;
-    posture_filter_update(&in->pending_filter, in->s.parameters.filter_cutoff, in->s.time, frame.q, frame.qd, frame.qdd);
+    posture_filter_update(&in->pending_filter, in->s.parameters.filter_cutoff, in->s.time, frame.q, frame.qd,
+                          frame.qdd);
     for (int j = 0; j < SM_NQ; j++) {
         if (in->s.has_input_derivative[0][j]) frame.qd[j] = in->s.input_derivative[0][j];
         if (in->s.has_input_derivative[1][j]) frame.qdd[j] = in->s.input_derivative[1][j];
@@ -214,8 +230,10 @@ static fmi2Status compute_frame(instance* in, const char* caller) {
     in->pending = 1;
     in->pending_status = fs;
     in->s.outputs_stale = 0;
-    if (fs == fmi2Warning) log_line(in, fs, FMU_LOG_WARNING, "%s at t = %g s: %s", caller, in->s.time, sm_data_message(in->pending_data));
-    if (fs == fmi2Discard) log_line(in, fs, FMU_LOG_DISCARD, "%s at t = %g s: %s", caller, in->s.time, sm_data_message(in->pending_data));
+    if (fs == fmi2Warning)
+        log_line(in, fs, FMU_LOG_WARNING, "%s at t = %g s: %s", caller, in->s.time, sm_data_message(in->pending_data));
+    if (fs == fmi2Discard)
+        log_line(in, fs, FMU_LOG_DISCARD, "%s at t = %g s: %s", caller, in->s.time, sm_data_message(in->pending_data));
     if (fs == fmi2Error) log_error(in, "%s at t = %g s: %s", caller, in->s.time, sm_data_message(in->pending_data));
     return fs;
 }
@@ -224,7 +242,8 @@ static fmi2Status compute_frame(instance* in, const char* caller) {
 const char* fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char* fmi2GetVersion(void) { return fmi2Version; }
 
-fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories, const fmi2String categories[]) {
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
+                               const fmi2String categories[]) {
     GUARD(SetDebugLogging);
     if (nCategories > 0 && !categories) {
         log_error(in, "fmi2SetDebugLogging: categories is NULL for %zu categories", nCategories);
@@ -236,8 +255,10 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
         for (int k = 0; k < FMU_NLOG; k++)
             if (categories[i] && strcmp(categories[i], fmu_log_category_name(k)) == 0) found = k;
         if (found < 0) {
-            log_error(in, "fmi2SetDebugLogging: unknown log category \"%s\" (expected logStatusError, logStatusDiscard, "
-                      "logStatusWarning or logFmiCalls)", categories[i] ? categories[i] : "(null)");
+            log_error(in,
+                      "fmi2SetDebugLogging: unknown log category \"%s\" (expected logStatusError, logStatusDiscard, "
+                      "logStatusWarning or logFmiCalls)",
+                      categories[i] ? categories[i] : "(null)");
             return fmi2Error;
         }
         wanted[found] = 1;
@@ -264,12 +285,16 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     (void)visible;
     char guid[39], problem[256] = "";
     fmu_guid(guid);
-    if (!functions || !functions->logger) format_instantiate_problem(problem, sizeof problem, "functions or functions->logger is NULL");
-    else if (!instanceName || !*instanceName) format_instantiate_problem(problem, sizeof problem, "instanceName is empty");
+    if (!functions || !functions->logger)
+        format_instantiate_problem(problem, sizeof problem, "functions or functions->logger is NULL");
+    else if (!instanceName || !*instanceName)
+        format_instantiate_problem(problem, sizeof problem, "instanceName is empty");
     else if (fmuType != fmi2CoSimulation)
-        format_instantiate_problem(problem, sizeof problem, "this FMU supports Co-Simulation only (fmuType = fmi2CoSimulation)");
+        format_instantiate_problem(problem, sizeof problem,
+                                   "this FMU supports Co-Simulation only (fmuType = fmi2CoSimulation)");
     else if (!fmuGUID || strcmp(fmuGUID, guid) != 0)
-        format_instantiate_problem(problem, sizeof problem, "fmuGUID %s does not match the GUID of this binary, %s", fmuGUID ? fmuGUID : "(null)", guid);
+        format_instantiate_problem(problem, sizeof problem, "fmuGUID %s does not match the GUID of this binary, %s",
+                                   fmuGUID ? fmuGUID : "(null)", guid);
     instance* in = problem[0] ? NULL : calloc(1, sizeof *in);
     if (in) {
         in->callbacks = *functions;
@@ -287,8 +312,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     if (!in) {
         if (!problem[0]) format_instantiate_problem(problem, sizeof problem, "out of memory");
         if (functions && functions->logger)
-            functions->logger(functions->componentEnvironment, instanceName, fmi2Error, fmu_log_category_name(FMU_LOG_ERROR),
-                              problem);
+            functions->logger(functions->componentEnvironment, instanceName, fmi2Error,
+                              fmu_log_category_name(FMU_LOG_ERROR), problem);
         return NULL;
     }
     set_start_values(in);
@@ -296,8 +321,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     return in;
 }
 
-fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
-                               fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance, fmi2Real startTime,
+                               fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
     (void)toleranceDefined;
     (void)tolerance;
     (void)stopTimeDefined;
@@ -378,7 +403,7 @@ static fmi2Status get_values(instance* in, const char* caller, const fmi2ValueRe
             if (s > status) status = s;
         }
         out[i] = v->causality == FMU_PARAMETER ? sm_option_get(&in->s.parameters, v->index)
-               : v->causality == FMU_INPUT     ? in->s.inputs[v->index]
+                 : v->causality == FMU_INPUT   ? in->s.inputs[v->index]
                                                : in->s.outputs[v->index];
     }
     return status;
@@ -411,8 +436,10 @@ static fmi2Status set_values(instance* in, const char* caller, const fmi2ValueRe
     }
     for (size_t i = 0; i < nvr; i++) {
         const fmu_variable* v = fmu_variable_by_vr(vr[i]);
-        if (v->causality == FMU_PARAMETER) sm_option_set(&in->s.parameters, v->index, value[i]);
-        else in->s.inputs[v->index] = value[i];
+        if (v->causality == FMU_PARAMETER)
+            sm_option_set(&in->s.parameters, v->index, value[i]);
+        else
+            in->s.inputs[v->index] = value[i];
     }
     if (nvr > 0) {
         in->s.outputs_stale = 1;
@@ -693,7 +720,8 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, si
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size) {
     GUARD(SerializeFMUstate);
     if (!FMUstate || !serializedState || size < serialized_size()) {
-        log_error(in, "fmi2SerializeFMUstate: expected a state and a buffer of %zu bytes (got %zu)", serialized_size(), size);
+        log_error(in, "fmi2SerializeFMUstate: expected a state and a buffer of %zu bytes (got %zu)", serialized_size(),
+                  size);
         return fmi2Error;
     }
     unsigned char* out = (unsigned char*)serializedState;
@@ -703,12 +731,14 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byt
     return fmi2OK;
 }
 
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size, fmi2FMUstate* FMUstate) {
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
+                                   fmi2FMUstate* FMUstate) {
     GUARD(DeSerializeFMUstate);
     const unsigned char* bytes = (const unsigned char*)serializedState;
     char why[320] = "";
     sm_model* model = NULL;
-    if (!bytes || !FMUstate) snprintf(why, sizeof why, "serializedState or FMUstate is NULL");
+    if (!bytes || !FMUstate)
+        snprintf(why, sizeof why, "serializedState or FMUstate is NULL");
     else if (size != serialized_size())
         snprintf(why, sizeof why, "its size does not match this FMU's state size (%zu bytes, expected %zu)", size,
                  serialized_size());
@@ -716,7 +746,8 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
         uint32_t stored = 0;
         for (int k = 0; k < CHECKSUM_SIZE; k++) stored |= (uint32_t)bytes[snapshot_size() + k] << (8 * k);
         if (stored != crc32_of(bytes, snapshot_size()))
-            snprintf(why, sizeof why, "its checksum does not match its content (it was changed or is not a state of this FMU)");
+            snprintf(why, sizeof why,
+                     "its checksum does not match its content (it was changed or is not a state of this FMU)");
         else if (snapshot_restorable(in, bytes, &model, why, sizeof why))
             sm_model_free(model); /* it was made to check the parameters; fmi2SetFMUstate makes it again */
     }
@@ -821,12 +852,14 @@ fmi2Status fmi2CancelStep(fmi2Component c) {
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status* value) {
     (void)s, (void)value;
     GUARD(GetStatus);
-    return unsupported(in, "fmi2GetStatus: fmi2DoStepStatus exists only for an asynchronous fmi2DoStep, which this FMU does not have");
+    return unsupported(
+        in, "fmi2GetStatus: fmi2DoStepStatus exists only for an asynchronous fmi2DoStep, which this FMU does not have");
 }
 
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real* value) {
     GUARD(GetRealStatus);
-    if (s != fmi2LastSuccessfulTime || !value) return unsupported(in, "fmi2GetRealStatus: only fmi2LastSuccessfulTime is defined");
+    if (s != fmi2LastSuccessfulTime || !value)
+        return unsupported(in, "fmi2GetRealStatus: only fmi2LastSuccessfulTime is defined");
     *value = in->s.last_successful_time;
     return fmi2OK;
 }

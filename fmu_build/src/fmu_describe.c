@@ -61,7 +61,8 @@ static void write_type_definitions(FILE* f) {
     for (int q = 0; q < sm_quantity_count(); q++) {
         if (!quantity_used(q)) continue;
         const char* type = sm_quantity_fmi_type(q);
-        fprintf(f, "    <SimpleType name=\"%s\">\n      <Real quantity=\"%s\" unit=\"%s\"", type, type, sm_quantity_unit(q));
+        fprintf(f, "    <SimpleType name=\"%s\">\n      <Real quantity=\"%s\" unit=\"%s\"", type, type,
+                sm_quantity_unit(q));
         if (has_display_unit(q)) fprintf(f, " displayUnit=\"%s\"", sm_quantity_table_unit(q));
         fputs("/>\n    </SimpleType>\n", f);
     }
@@ -88,7 +89,8 @@ static void write_unit_definitions(FILE* f) {
             if (sm_quantity_base_exponent(q, b)) fprintf(f, " %s=\"%d\"", BASE[b], sm_quantity_base_exponent(q, b));
         fputs("/>\n", f);
         if (has_display_unit(q))
-            fprintf(f, "      <DisplayUnit name=\"%s\" factor=\"%.17g\"/>\n", sm_quantity_table_unit(q), sm_quantity_factor(q));
+            fprintf(f, "      <DisplayUnit name=\"%s\" factor=\"%.17g\"/>\n", sm_quantity_table_unit(q),
+                    sm_quantity_factor(q));
         fputs("    </Unit>\n", f);
     }
     fputs("  </UnitDefinitions>\n", f);
@@ -114,9 +116,12 @@ static int write_variable(FILE* f, const fmu_variable* v, const sm_options* defa
             fprintf(stderr, "fmu_describe: the start value of %s is outside its range\n", v->name);
             return 0;
         }
-        if (v->type == FMU_BOOLEAN) fprintf(f, " start=\"%s\"", start != 0.0 ? "true" : "false");
-        else if (v->type == FMU_REAL) fprintf(f, " start=\"%.17g\"", start);
-        else fprintf(f, " start=\"%d\"", (int)start);
+        if (v->type == FMU_BOOLEAN)
+            fprintf(f, " start=\"%s\"", start != 0.0 ? "true" : "false");
+        else if (v->type == FMU_REAL)
+            fprintf(f, " start=\"%.17g\"", start);
+        else
+            fprintf(f, " start=\"%d\"", (int)start);
     }
     if (v->has_range) fprintf(f, " min=\"%.17g\" max=\"%.17g\"", v->min, v->max);
     fputs("/>\n    </ScalarVariable>\n", f);
@@ -165,12 +170,14 @@ int main(int argc, char** argv) {
             "  version=\"%s\" license=\"Apache-2.0\" generationTool=\"shoulder-fmu fmu_describe %s\"\n"
             "  variableNamingConvention=\"structured\" numberOfEventIndicators=\"0\">\n",
             FMU_MODEL_IDENTIFIER, guid, sm_version(), sm_version());
-    fprintf(f,
-            "  <CoSimulation modelIdentifier=\"%s\" needsExecutionTool=\"false\" canHandleVariableCommunicationStepSize=\"true\"\n"
-            "    canInterpolateInputs=\"true\" maxOutputDerivativeOrder=\"0\" canRunAsynchronuously=\"false\"\n"
-            "    canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\"\n"
-            "    canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"false\">\n",
-            FMU_MODEL_IDENTIFIER);
+    fprintf(
+        f,
+        "  <CoSimulation modelIdentifier=\"%s\" needsExecutionTool=\"false\" "
+        "canHandleVariableCommunicationStepSize=\"true\"\n"
+        "    canInterpolateInputs=\"true\" maxOutputDerivativeOrder=\"0\" canRunAsynchronuously=\"false\"\n"
+        "    canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\"\n"
+        "    canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"false\">\n",
+        FMU_MODEL_IDENTIFIER);
     if (argc > 2) {
         fputs("    <SourceFiles>\n", f);
         for (int i = 2; i < argc; i++) fprintf(f, "      <File name=\"%s\"/>\n", argv[i]);

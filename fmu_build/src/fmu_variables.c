@@ -6,9 +6,11 @@
 
 /* Flags become Booleans and counts and codes Integers (coded options: Enumerations of their items); everything
  * else is Real. */
-#define FMU_TYPE_OF_(qty) ((qty) == SM_QTY_FLAG ? FMU_BOOLEAN : ((qty) == SM_QTY_COUNT || (qty) == SM_QTY_ENUM) ? FMU_INTEGER : FMU_REAL)
+#define FMU_TYPE_OF_(qty)                                                                                              \
+    ((qty) == SM_QTY_FLAG ? FMU_BOOLEAN : ((qty) == SM_QTY_COUNT || (qty) == SM_QTY_ENUM) ? FMU_INTEGER : FMU_REAL)
 #define FMU_PARAMETER_TYPE_(qty) ((qty) == SM_QTY_ENUM ? FMU_ENUMERATION : FMU_TYPE_OF_(qty))
 
+// clang-format off
 #define PARAMETER_ROW_(id, member, type, qty, def, lo, hi, items, desc) \
     {#member, desc, FMU_PARAMETER, FMU_PARAMETER_TYPE_(qty), qty, SM_OPT_##id, FMU_VR_PARAMETER + SM_OPT_##id, items, \
      FMU_PARAMETER_TYPE_(qty) == FMU_REAL, lo, hi},
@@ -16,25 +18,29 @@
     {name, desc, FMU_INPUT, FMU_REAL, qty, SM_IN_##id, FMU_VR_INPUT + SM_IN_##id, NULL, 1, lo, hi},
 #define OUTPUT_ROW_(id, name, qty, desc) \
     {name, desc, FMU_OUTPUT, FMU_TYPE_OF_(qty), qty, SM_OUT_##id, FMU_VR_OUTPUT + SM_OUT_##id, NULL, 0, 0.0, 0.0},
+// clang-format on
 
-static const fmu_variable VARIABLES[] = {
-    SM_OPTION_TABLE(PARAMETER_ROW_) SM_INPUT_TABLE(INPUT_ROW_) SM_OUTPUT_TABLE(OUTPUT_ROW_)
-};
+static const fmu_variable VARIABLES[] = {SM_OPTION_TABLE(PARAMETER_ROW_) SM_INPUT_TABLE(INPUT_ROW_)
+                                             SM_OUTPUT_TABLE(OUTPUT_ROW_)};
 enum { NVARIABLES = SM_NOPTION + SM_NIN + SM_NOUT };
 typedef char variable_count_matches_[sizeof VARIABLES / sizeof VARIABLES[0] == NVARIABLES ? 1 : -1];
 typedef char inputs_fit_their_range_[SM_NIN <= FMU_VR_OUTPUT - FMU_VR_INPUT && SM_NOPTION < FMU_VR_INPUT ? 1 : -1];
 
 #define LOG_ROW_(id, name, desc) {name, desc},
-static const struct { const char *name, *description; } LOG_CATEGORIES[FMU_NLOG] = {FMU_LOG_TABLE(LOG_ROW_)};
+static const struct {
+    const char *name, *description;
+} LOG_CATEGORIES[FMU_NLOG] = {FMU_LOG_TABLE(LOG_ROW_)};
 
 int fmu_variable_count(void) { return NVARIABLES; }
 
 const fmu_variable* fmu_variable_at(int i) { return i >= 0 && i < NVARIABLES ? &VARIABLES[i] : NULL; }
 
 const fmu_variable* fmu_variable_by_vr(unsigned vr) {
-    if (vr >= FMU_VR_OUTPUT && vr - FMU_VR_OUTPUT < (unsigned)SM_NOUT) return &VARIABLES[SM_NOPTION + SM_NIN + (vr - FMU_VR_OUTPUT)];
+    if (vr >= FMU_VR_OUTPUT && vr - FMU_VR_OUTPUT < (unsigned)SM_NOUT)
+        return &VARIABLES[SM_NOPTION + SM_NIN + (vr - FMU_VR_OUTPUT)];
     if (vr >= FMU_VR_INPUT && vr - FMU_VR_INPUT < (unsigned)SM_NIN) return &VARIABLES[SM_NOPTION + (vr - FMU_VR_INPUT)];
-    if (vr >= FMU_VR_PARAMETER && vr - FMU_VR_PARAMETER < (unsigned)SM_NOPTION) return &VARIABLES[vr - FMU_VR_PARAMETER];
+    if (vr >= FMU_VR_PARAMETER && vr - FMU_VR_PARAMETER < (unsigned)SM_NOPTION)
+        return &VARIABLES[vr - FMU_VR_PARAMETER];
     return NULL;
 }
 
@@ -46,10 +52,14 @@ int fmu_enumeration_size(const fmu_variable* v) {
 }
 
 const char* fmu_log_category_name(int c) { return c >= 0 && c < FMU_NLOG ? LOG_CATEGORIES[c].name : NULL; }
-const char* fmu_log_category_description(int c) { return c >= 0 && c < FMU_NLOG ? LOG_CATEGORIES[c].description : NULL; }
+const char* fmu_log_category_description(int c) {
+    return c >= 0 && c < FMU_NLOG ? LOG_CATEGORIES[c].description : NULL;
+}
 
 /* ---- GUID ---------------------------------------------------------------------------------------------- */
-typedef struct { unsigned long long a, b; } hash128;
+typedef struct {
+    unsigned long long a, b;
+} hash128;
 
 static void hash_bytes(hash128* h, const void* data, size_t n) {
     /* two FNV-1a 64-bit streams with different offsets, enough to tell variable tables apart */

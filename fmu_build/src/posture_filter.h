@@ -11,10 +11,10 @@
 #include "shoulder.h"
 
 typedef struct {
-    int samples;           /* samples taken since the reset, at most 3 counted */
-    double t[2];           /* times of the last two samples, newest first */
-    double u[2][SM_NQ];    /* their unwrapped posture */
-    double y[SM_NQ];       /* low-pass state: output and its rate */
+    int samples;        /* samples taken since the reset, at most 3 counted */
+    double t[2];        /* times of the last two samples, newest first */
+    double u[2][SM_NQ]; /* their unwrapped posture */
+    double y[SM_NQ];    /* low-pass state: output and its rate */
     double yd[SM_NQ];
 } posture_filter;
 

@@ -22,7 +22,7 @@
 /* The platform: loading the FMU's binary and a monotonic clock. */
 #ifdef _WIN32
 #include <windows.h>
-#define strtok_r strtok_s /* the same contract */
+#define strtok_r        strtok_s /* the same contract */
 #define PLATFORM_BINARY "win64/%s.dll"
 typedef HMODULE library_handle;
 static library_handle open_library(const char* path) {
@@ -67,6 +67,7 @@ static double seconds_now(void) {
 
 #define PI 3.14159265358979323846
 
+// clang-format off
 #define FMI_FUNCTIONS(X)                                                                                      \
     X(GetTypesPlatform) X(GetVersion) X(SetDebugLogging) X(Instantiate) X(FreeInstance) X(SetupExperiment)    \
     X(EnterInitializationMode) X(ExitInitializationMode) X(Terminate) X(Reset) X(GetReal) X(GetInteger)       \
@@ -74,13 +75,21 @@ static double seconds_now(void) {
     X(SetFMUstate) X(FreeFMUstate) X(SerializedFMUstateSize) X(SerializeFMUstate) X(DeSerializeFMUstate)      \
     X(GetDirectionalDerivative) X(SetRealInputDerivatives) X(GetRealOutputDerivatives) X(DoStep) X(CancelStep) \
     X(GetStatus) X(GetRealStatus) X(GetIntegerStatus) X(GetBooleanStatus) X(GetStringStatus)
+// clang-format on
 
 #define FIELD_(f) fmi2##f##TYPE* f;
-typedef struct { FMI_FUNCTIONS(FIELD_) } fmi2_api;
+typedef struct {
+    FMI_FUNCTIONS(FIELD_)
+} fmi2_api;
 #undef FIELD_
 
 enum { VAR_REAL, VAR_INTEGER, VAR_BOOLEAN, VAR_ENUMERATION };
-typedef struct { char name[128]; char causality[16]; unsigned vr; int type; } variable;
+typedef struct {
+    char name[128];
+    char causality[16];
+    unsigned vr;
+    int type;
+} variable;
 
 typedef struct {
     variable* vars;
@@ -91,9 +100,9 @@ typedef struct {
 
 typedef struct {
     int ncol, nrow;
-    int* input_of;   /* per column: index into vars, or -1 for time_s */
-    double* factor;  /* per column: to SI */
-    double* values;  /* nrow x ncol */
+    int* input_of;  /* per column: index into vars, or -1 for time_s */
+    double* factor; /* per column: to SI */
+    double* values; /* nrow x ncol */
 } task_table;
 
 static int fail(int code, const char* fmt, ...) {
@@ -106,7 +115,8 @@ static int fail(int code, const char* fmt, ...) {
     return code;
 }
 
-static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category, fmi2String message, ...) {
+static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
+                   fmi2String message, ...) {
     (void)env;
     va_list ap;
     va_start(ap, message);
@@ -123,7 +133,10 @@ static char* read_file(const char* path) {
     long n = ftell(f);
     fseek(f, 0, SEEK_SET);
     char* s = malloc((size_t)n + 1);
-    if (s && fread(s, 1, (size_t)n, f) != (size_t)n) { free(s); s = NULL; }
+    if (s && fread(s, 1, (size_t)n, f) != (size_t)n) {
+        free(s);
+        s = NULL;
+    }
     if (s) s[n] = '\0';
     fclose(f);
     return s;
@@ -163,15 +176,18 @@ static int read_description(const char* dir, description* d) {
         variable* v = &d->vars[d->nvars];
         const char* end = strchr(p, '>');
         char vr[32];
-        if (!end || !attribute(p, end, "name", v->name, sizeof v->name) || !attribute(p, end, "valueReference", vr, sizeof vr) ||
+        if (!end || !attribute(p, end, "name", v->name, sizeof v->name) ||
+            !attribute(p, end, "valueReference", vr, sizeof vr) ||
             !attribute(p, end, "causality", v->causality, sizeof v->causality)) {
             free(xml);
             return fail(2, "%s: a ScalarVariable without name, valueReference or causality", path);
         }
         v->vr = (unsigned)strtoul(vr, NULL, 10);
         const char* type = end + strspn(end + 1, " \t\r\n") + 1;
-        v->type = strncmp(type, "<Real", 5) == 0 ? VAR_REAL : strncmp(type, "<Integer", 8) == 0 ? VAR_INTEGER
-                : strncmp(type, "<Boolean", 8) == 0 ? VAR_BOOLEAN : VAR_ENUMERATION;
+        v->type = strncmp(type, "<Real", 5) == 0      ? VAR_REAL
+                  : strncmp(type, "<Integer", 8) == 0 ? VAR_INTEGER
+                  : strncmp(type, "<Boolean", 8) == 0 ? VAR_BOOLEAN
+                                                      : VAR_ENUMERATION;
         d->nvars++;
     }
     free(xml);
@@ -191,22 +207,32 @@ static int read_task(const char* path, const description* d, task_table* t) {
     memset(t, 0, sizeof *t);
     char* save = NULL;
     char* line = strtok_r(text, "\r\n", &save);
-    if (!line) { free(text); return fail(2, "%s: empty file", path); }
+    if (!line) {
+        free(text);
+        return fail(2, "%s: empty file", path);
+    }
     t->ncol = 1;
     for (const char* p = line; *p; p++) t->ncol += *p == ',';
     t->input_of = calloc((size_t)t->ncol, sizeof(int));
     t->factor = calloc((size_t)t->ncol, sizeof(double));
     int k = 0, time_column = -1;
-    for (char *save2 = NULL, *name = strtok_r(line, ",", &save2); name && t->input_of; name = strtok_r(NULL, ",", &save2), k++) {
+    for (char *save2 = NULL, *name = strtok_r(line, ",", &save2); name && t->input_of;
+         name = strtok_r(NULL, ",", &save2), k++) {
         char stem[128];
         snprintf(stem, sizeof stem, "%s", name);
         char* suffix = strrchr(stem, '_');
         t->factor[k] = 1.0;
-        if (strcmp(name, "time_s") == 0) { t->input_of[k] = -1; time_column = k; continue; }
-        if (suffix && strcmp(suffix, "_deg") == 0) t->factor[k] = PI / 180.0;
+        if (strcmp(name, "time_s") == 0) {
+            t->input_of[k] = -1;
+            time_column = k;
+            continue;
+        }
+        if (suffix && strcmp(suffix, "_deg") == 0)
+            t->factor[k] = PI / 180.0;
         else if (!suffix || (strcmp(suffix, "_N") != 0 && strcmp(suffix, "_Nm") != 0)) {
             free(text);
-            return fail(2, "%s: column %s: expected time_s or an input with the unit suffix _deg, _N or _Nm", path, name);
+            return fail(2, "%s: column %s: expected time_s or an input with the unit suffix _deg, _N or _Nm", path,
+                        name);
         }
         *suffix = '\0';
         t->input_of[k] = find_variable(d, stem);
@@ -215,7 +241,10 @@ static int read_task(const char* path, const description* d, task_table* t) {
             return fail(2, "%s: column %s is not an input of the FMU", path, name);
         }
     }
-    if (time_column != 0) { free(text); return fail(2, "%s: the first column must be time_s", path); }
+    if (time_column != 0) {
+        free(text);
+        return fail(2, "%s: the first column must be time_s", path);
+    }
     int capacity = 16;
     t->values = malloc((size_t)capacity * (size_t)t->ncol * sizeof(double));
     while (t->values && (line = strtok_r(NULL, "\r\n", &save)) != NULL) {
@@ -274,8 +303,8 @@ static int restore_saved_state(const fmi2_api* fmi, fmi2Component c) {
 }
 
 /* One run of the task; out (may be NULL) receives the outputs. Returns seconds per frame or -1. */
-static double simulate(const fmi2_api* fmi, fmi2Component c, const description* d, const task_table* t,
-                       int nset, char** settings, FILE* out) {
+static double simulate(const fmi2_api* fmi, fmi2Component c, const description* d, const task_table* t, int nset,
+                       char** settings, FILE* out) {
     const double t0 = t->values[0];
     if (check(fmi->SetupExperiment(c, fmi2False, 0.0, t0, fmi2False, 0.0), "fmi2SetupExperiment")) return -1;
     for (int i = 0; i < nset; i++) {
@@ -283,14 +312,17 @@ static double simulate(const fmi2_api* fmi, fmi2Component c, const description* 
         snprintf(name, sizeof name, "%s", settings[i]);
         char* eq = strchr(name, '=');
         const int v = eq ? (*eq = '\0', find_variable(d, name)) : -1;
-        if (v < 0) { fail(2, "--set %s: expected NAME=VALUE with a variable of the FMU", settings[i]); return -1; }
+        if (v < 0) {
+            fail(2, "--set %s: expected NAME=VALUE with a variable of the FMU", settings[i]);
+            return -1;
+        }
         const double value = atof(eq + 1);
         const fmi2ValueReference vr = d->vars[v].vr;
         const fmi2Integer integer = (fmi2Integer)value;
         const fmi2Boolean boolean = value != 0.0;
-        const fmi2Status s = d->vars[v].type == VAR_REAL ? fmi->SetReal(c, &vr, 1, &value)
-                           : d->vars[v].type == VAR_BOOLEAN ? fmi->SetBoolean(c, &vr, 1, &boolean)
-                                                        : fmi->SetInteger(c, &vr, 1, &integer);
+        const fmi2Status s = d->vars[v].type == VAR_REAL      ? fmi->SetReal(c, &vr, 1, &value)
+                             : d->vars[v].type == VAR_BOOLEAN ? fmi->SetBoolean(c, &vr, 1, &boolean)
+                                                              : fmi->SetInteger(c, &vr, 1, &integer);
         if (check(s, "setting a parameter")) return -1;
     }
     if (check(fmi->EnterInitializationMode(c), "fmi2EnterInitializationMode")) return -1;
@@ -300,8 +332,10 @@ static double simulate(const fmi2_api* fmi, fmi2Component c, const description* 
     for (int row = 0; row < t->nrow; row++) {
         const double time = t->values[row * t->ncol];
         const double next = row + 1 < t->nrow ? t->values[(row + 1) * t->ncol]
-                          : row > 0 ? 2 * time - t->values[(row - 1) * t->ncol] : time + 1.0;
-        if (set_inputs(fmi, c, d, t, row) || check(fmi->DoStep(c, time, next - time, fmi2True), "fmi2DoStep")) return -1;
+                            : row > 0         ? 2 * time - t->values[(row - 1) * t->ncol]
+                                              : time + 1.0;
+        if (set_inputs(fmi, c, d, t, row) || check(fmi->DoStep(c, time, next - time, fmi2True), "fmi2DoStep"))
+            return -1;
         if (row == t->nrow / 2 && restore_saved_state(fmi, c)) return -1;
         if (out) fprintf(out, "%.17g", time);
         for (int i = 0; i < d->nvars; i++) {
@@ -310,9 +344,9 @@ static double simulate(const fmi2_api* fmi, fmi2Component c, const description* 
             double value = 0.0;
             fmi2Integer integer = 0;
             fmi2Boolean boolean = 0;
-            fmi2Status s = v->type == VAR_REAL ? fmi->GetReal(c, &v->vr, 1, &value)
-                         : v->type == VAR_BOOLEAN ? fmi->GetBoolean(c, &v->vr, 1, &boolean)
-                                              : fmi->GetInteger(c, &v->vr, 1, &integer);
+            fmi2Status s = v->type == VAR_REAL      ? fmi->GetReal(c, &v->vr, 1, &value)
+                           : v->type == VAR_BOOLEAN ? fmi->GetBoolean(c, &v->vr, 1, &boolean)
+                                                    : fmi->GetInteger(c, &v->vr, 1, &integer);
             if (check(s, "getting an output")) return -1;
             if (v->type == VAR_BOOLEAN) value = boolean;
             if (v->type == VAR_INTEGER || v->type == VAR_ENUMERATION) value = integer;
@@ -336,10 +370,16 @@ int main(int argc, char** argv) {
     int repeat = 1, nset = 0;
     char** settings = calloc((size_t)argc, sizeof(char*));
     for (int i = 3; i < argc && settings; i++) {
-        if (strcmp(argv[i], "-o") == 0 && i + 1 < argc) output_path = argv[++i];
-        else if (strcmp(argv[i], "--repeat") == 0 && i + 1 < argc) repeat = atoi(argv[++i]);
-        else if (strcmp(argv[i], "--set") == 0 && i + 1 < argc) settings[nset++] = argv[++i];
-        else { free(settings); return fail(2, "unknown argument %s", argv[i]); }
+        if (strcmp(argv[i], "-o") == 0 && i + 1 < argc)
+            output_path = argv[++i];
+        else if (strcmp(argv[i], "--repeat") == 0 && i + 1 < argc)
+            repeat = atoi(argv[++i]);
+        else if (strcmp(argv[i], "--set") == 0 && i + 1 < argc)
+            settings[nset++] = argv[++i];
+        else {
+            free(settings);
+            return fail(2, "unknown argument %s", argv[i]);
+        }
     }
     description d = {0};
     task_table t = {0};
@@ -352,8 +392,10 @@ int main(int argc, char** argv) {
     library_handle handle = code ? NULL : open_library(library);
     if (!code && !handle) code = fail(2, "cannot load %s: %s", library, library_error());
     fmi2_api fmi;
+    // clang-format off
 #define LOAD_(f)                                                                            \
     if (!code && !(*(void**)&fmi.f = library_symbol(handle, "fmi2" #f))) code = fail(1, "%s lacks fmi2" #f, library);
+    // clang-format on
     FMI_FUNCTIONS(LOAD_)
 #undef LOAD_
     fmi2Component c = NULL;
@@ -377,8 +419,8 @@ int main(int argc, char** argv) {
     }
     if (!code && repeat > 1) {
         qsort(seconds, (size_t)repeat, sizeof(double), compare_doubles);
-        printf("fmu_host: %d frames x %d runs: median %.3f us per frame (set inputs, fmi2DoStep, get outputs)\n", t.nrow,
-               repeat, 1e6 * seconds[repeat / 2]);
+        printf("fmu_host: %d frames x %d runs: median %.3f us per frame (set inputs, fmi2DoStep, get outputs)\n",
+               t.nrow, repeat, 1e6 * seconds[repeat / 2]);
     }
     if (c) fmi.FreeInstance(c);
     if (out && fclose(out) != 0) code = fail(2, "cannot write %s", output_path);

@@ -9,10 +9,12 @@
 #include "ipm.h"
 
 static int failures = 0;
+// clang-format off
 #define CHECK(cond)                                                          \
     do {                                                                     \
         if (!(cond)) { printf("FAIL line %d: %s\n", __LINE__, #cond); failures++; } \
     } while (0)
+// clang-format on
 
 /* Three muscles (PCSA 2, 5, 11 cm^2, cost 1/PCSA^3) on one moment: f_i ~ sqrt(r_i / cost_i). */
 static const double ARM[3] = {0.01, 0.03, 0.02}, PCSA[3] = {2.0, 5.0, 11.0};
@@ -36,7 +38,10 @@ int main(void) {
 
     CHECK(sm_ipm_solve(&first, NULL, 3, 1, A, &b, cost, lo, hi, x, &info) == SM_IPM_CONVERGED);
     double shape[3], sum = 0.0;
-    for (int i = 0; i < 3; i++) { shape[i] = sqrt(ARM[i] / cost[i]); sum += ARM[i] * shape[i]; }
+    for (int i = 0; i < 3; i++) {
+        shape[i] = sqrt(ARM[i] / cost[i]);
+        sum += ARM[i] * shape[i];
+    }
     for (int i = 0; i < 3; i++) CHECK(fabs(x[i] - shape[i] * b / sum) <= 1e-7 * x[i]);
     CHECK(info.residual <= 1e-9 * b && info.iterations > 0 && info.message[0] == '\0');
 

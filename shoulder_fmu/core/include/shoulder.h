@@ -40,6 +40,7 @@ typedef enum { SM_RIGHT = 0, SM_LEFT = 1 } sm_side;
  * and of error messages, and the FMU's display unit; FMI type: the declared type of a Real in modelDescription.xml
  * (NULL: no unit); kg, m, s, rad: the SI unit's base-unit exponents; integer: the values are integers. */
 #define SM_PI_ 3.14159265358979323846
+// clang-format off
 #define SM_QUANTITY_TABLE(X)                                                                                \
     X(NONE, "1", "", "", 1.0, NULL, 0, 0, 0, 0, 0)                /* dimensionless ratio */                \
     X(ANGLE, "rad", "deg", "_deg", 180.0 / SM_PI_, "Angle", 0, 0, 0, 1, 0)                                 \
@@ -53,6 +54,7 @@ typedef enum { SM_RIGHT = 0, SM_LEFT = 1 } sm_side;
     X(FLAG, "1", "", "", 1.0, NULL, 0, 0, 0, 0, 1)                /* 0 or 1 */                             \
     X(COUNT, "1", "", "", 1.0, NULL, 0, 0, 0, 0, 1)               /* integer-valued */                     \
     X(ENUM, "1", "", "", 1.0, NULL, 0, 0, 0, 0, 1)                /* integer code documented in the description */
+// clang-format on
 #define SM_ENUM_QTY_(id, unit, table_unit, suffix, factor, fmi_type, kg, m, s, rad, integer) SM_QTY_##id,
 typedef enum { SM_QUANTITY_TABLE(SM_ENUM_QTY_) SM_NQUANTITY } sm_quantity;
 #undef SM_ENUM_QTY_
@@ -63,6 +65,7 @@ typedef enum { SM_QUANTITY_TABLE(SM_ENUM_QTY_) SM_NQUANTITY } sm_quantity;
  * orientation of the thorax: the model is the same for any heading (gravity is along -z) and for any flexion and
  * bend, which act only through the weights' direction in the thorax frame (docs/conventions.md). */
 #define SM_DEG_(x) ((x) * SM_PI_ / 180.0)
+// clang-format off
 #define SM_INPUT_TABLE(X)                                                                                   \
     X(TRUNK_FLEXION, "trunk_flexion", SM_QTY_ANGLE, SM_DEG_(-180), SM_DEG_(180),                            \
       "thorax flexion relative to global, forward positive, 0 = upright")                                  \
@@ -90,6 +93,7 @@ typedef enum { SM_QUANTITY_TABLE(SM_ENUM_QTY_) SM_NQUANTITY } sm_quantity;
     X(HAND_MOMENT_X, "hand_moment_x", SM_QTY_MOMENT, -1e3, 1e3, "moment of the environment on the hand, global x") \
     X(HAND_MOMENT_Y, "hand_moment_y", SM_QTY_MOMENT, -1e3, 1e3, "moment of the environment on the hand, global y") \
     X(HAND_MOMENT_Z, "hand_moment_z", SM_QTY_MOMENT, -1e3, 1e3, "moment of the environment on the hand, global z")
+// clang-format on
 
 #define SM_ENUM_IN_(id, name, qty, lo, hi, desc) SM_IN_##id,
 enum { SM_INPUT_TABLE(SM_ENUM_IN_) SM_NIN };
@@ -101,6 +105,7 @@ enum { SM_NQ = SM_IN_HAND_FORCE_X };
 /* The girdle angles (thorax-relative, ISB; docs/geometry.md), given by the shoulder rhythm or measured; their names
  * are the outputs' and the measured-girdle columns'. SM_GIRDLE_LIST(M, X) calls M(X, ID, name, description),
  * SM_GIRDLE_TABLE(X) calls X(ID, name, description). */
+// clang-format off
 #define SM_GIRDLE_LIST(M, X)                                                                                \
     M(X, CLAVICLE_PROTRACTION, "clavicle_protraction",                                                         \
       "clavicle relative to thorax, ISB Y-X-Z 1st angle: lateral end forward positive (rhythm)")           \
@@ -112,8 +117,9 @@ enum { SM_NQ = SM_IN_HAND_FORCE_X };
       "scapula relative to thorax, ISB Y-X-Z 2nd angle negated: upward rotation positive (rhythm, ribcage)") \
     M(X, SCAPULA_TILT, "scapula_tilt",                                                                         \
       "scapula relative to thorax, ISB Y-X-Z 3rd angle: posterior tilt positive (rhythm, ribcage)")
-#define SM_CALL_X3_(X, id, name, desc) X(id, name, desc)
-#define SM_GIRDLE_TABLE(X) SM_GIRDLE_LIST(SM_CALL_X3_, X)
+// clang-format on
+#define SM_CALL_X3_(X, id, name, desc)  X(id, name, desc)
+#define SM_GIRDLE_TABLE(X)              SM_GIRDLE_LIST(SM_CALL_X3_, X)
 #define SM_ENUM_GIRDLE_(id, name, desc) SM_GIRDLE_##id,
 enum { SM_GIRDLE_TABLE(SM_ENUM_GIRDLE_) SM_NGIRDLE };
 #undef SM_ENUM_GIRDLE_
@@ -138,6 +144,7 @@ SM_API int sm_input_doubles(void); /* SM_NINPUT_DOUBLES */
 /* ---- muscle elements ----------------------------------------------------------------------------------
  * The 38 elements of 23 muscles in the order 3DSSPP exports them (SPEC 4.2). SM_MUSCLE_TABLE(X) calls
  * X(ID, name); SM_MUSCLE_LIST(M, X) calls M(X, ID, name), for tables that derive several rows per muscle. */
+// clang-format off
 #define SM_MUSCLE_LIST(M, X)                                                                                  \
     M(X, BICEPS_1, "biceps_1") M(X, BICEPS_2, "biceps_2") M(X, BRACHIALIS, "brachialis")                             \
     M(X, BRACHIORADIALIS, "brachioradialis") M(X, TRICEPS_1, "triceps_1") M(X, TRICEPS_2, "triceps_2")               \
@@ -155,15 +162,16 @@ SM_API int sm_input_doubles(void); /* SM_NINPUT_DOUBLES */
     M(X, MIDDLE_SERRATUS_ANTERIOR, "middle_serratus_anterior") M(X, LOWER_SERRATUS_ANTERIOR, "lower_serratus_anterior") \
     M(X, STERNOHYOID, "sternohyoid") M(X, OMOHYOID, "omohyoid") M(X, SUBCLAVIUS, "subclavius")                       \
     M(X, STERNOCLEIDOMASTOID, "sternocleidomastoid")
-#define SM_CALL_X_(X, id, name) X(id, name)
-#define SM_MUSCLE_TABLE(X) SM_MUSCLE_LIST(SM_CALL_X_, X)
+// clang-format on
+#define SM_CALL_X_(X, id, name)   X(id, name)
+#define SM_MUSCLE_TABLE(X)        SM_MUSCLE_LIST(SM_CALL_X_, X)
 #define SM_ENUM_MUSCLE_(id, name) SM_MUSCLE_##id,
 enum { SM_MUSCLE_TABLE(SM_ENUM_MUSCLE_) SM_NMUSCLE };
 #undef SM_ENUM_MUSCLE_
 
 /* Ligaments (SPEC 4.2: placed, inactive unless the ligaments option is on); X(ID, name). */
 #define SM_LIGAMENT_LIST(M, X) M(X, CORACOHUMERAL, "coracohumeral") M(X, CONOID, "conoid") M(X, TRAPEZOID, "trapezoid")
-#define SM_LIGAMENT_TABLE(X) SM_LIGAMENT_LIST(SM_CALL_X_, X)
+#define SM_LIGAMENT_TABLE(X)   SM_LIGAMENT_LIST(SM_CALL_X_, X)
 #define SM_ENUM_LIGAMENT_(id, name) SM_LIGAMENT_##id,
 enum { SM_LIGAMENT_TABLE(SM_ENUM_LIGAMENT_) SM_NLIGAMENT };
 #undef SM_ENUM_LIGAMENT_
@@ -173,6 +181,7 @@ enum { SM_LIGAMENT_TABLE(SM_ENUM_LIGAMENT_) SM_NLIGAMENT };
  * External loads: the resultant of the hand load, the weights and (dynamic) the inertial forces of all
  * segments distal to the joint, reduced to the joint centre, global frame. The static part leaves out the
  * inertial terms. */
+// clang-format off
 #define SM_XYZ_(X, ID, name, qty, desc)                                                                      \
     X(ID##_X, name "_x", qty, desc " (global x)")                                                           \
     X(ID##_Y, name "_y", qty, desc " (global y)")                                                           \
@@ -221,11 +230,17 @@ enum { SM_LIGAMENT_TABLE(SM_ENUM_LIGAMENT_) SM_NLIGAMENT };
     X(SOLVER_ITERATIONS, "solver_iterations", SM_QTY_COUNT, "interior-point iterations of the frame")       \
     X(EQUILIBRIUM_RESIDUAL, "equilibrium_residual", SM_QTY_FORCE,                                            \
       "|A x - b| with moment rows divided by the upper arm length")
+// clang-format on
 #define SM_GIRDLE_OUTPUT_ROW_(X, id, name, desc) X(id, name, SM_QTY_ANGLE, desc)
-#define SM_MUSCLE_FORCE_ROW_(X, id, name) X(MUSCLE_##id, "muscle_" name, SM_QTY_FORCE, "tension of the " name " element")
+#define SM_MUSCLE_FORCE_ROW_(X, id, name)                                                                              \
+    X(MUSCLE_##id, "muscle_" name, SM_QTY_FORCE, "tension of the " name " element")
+// clang-format off
 #define SM_MUSCLE_ACTIVATION_ROW_(X, id, name)                                                               \
     X(ACTIVATION_##id, "activation_" name, SM_QTY_NONE, "tension of the " name " element over its maximum force")
-#define SM_LIGAMENT_FORCE_ROW_(X, id, name) X(LIGAMENT_##id, "ligament_" name, SM_QTY_FORCE, "tension of the " name " ligament")
+// clang-format on
+#define SM_LIGAMENT_FORCE_ROW_(X, id, name)                                                                            \
+    X(LIGAMENT_##id, "ligament_" name, SM_QTY_FORCE, "tension of the " name " ligament")
+// clang-format off
 #define SM_STABILITY_ROWS_(X)                                                                                \
     X(STABILITY_COEFFICIENT_1, "stability_coefficient_1", SM_QTY_FORCE, "c_1 of J_gh = sum c_i S_i (superior)")       \
     X(STABILITY_COEFFICIENT_2, "stability_coefficient_2", SM_QTY_FORCE, "c_2 (antero-superior)")             \
@@ -235,6 +250,7 @@ enum { SM_LIGAMENT_TABLE(SM_ENUM_LIGAMENT_) SM_NLIGAMENT };
     X(STABILITY_COEFFICIENT_6, "stability_coefficient_6", SM_QTY_FORCE, "c_6 (postero-inferior)")            \
     X(STABILITY_COEFFICIENT_7, "stability_coefficient_7", SM_QTY_FORCE, "c_7 (posterior)")                   \
     X(STABILITY_COEFFICIENT_8, "stability_coefficient_8", SM_QTY_FORCE, "c_8 (postero-superior)")
+// clang-format on
 
 #define SM_ENUM_OUT_(id, name, qty, desc) SM_OUT_##id,
 enum { SM_OUTPUT_TABLE(SM_ENUM_OUT_) SM_NOUT };
@@ -246,10 +262,18 @@ enum { SM_OUTPUT_TABLE(SM_ENUM_OUT_) SM_NOUT };
  * Bodies with a frame, proximal to distal: origin and orientation (columns = ISB x, y, z axes in global
  * coordinates). Origins: thorax IJ, clavicle SC, scapula AA (acromial angle), humerus GH, forearm the elbow
  * centre, hand the wrist centre. */
-enum { SM_BODY_THORAX = 0, SM_BODY_CLAVICLE, SM_BODY_SCAPULA, SM_BODY_HUMERUS, SM_BODY_FOREARM, SM_BODY_HAND, SM_NBODY };
+enum {
+    SM_BODY_THORAX = 0,
+    SM_BODY_CLAVICLE,
+    SM_BODY_SCAPULA,
+    SM_BODY_HUMERUS,
+    SM_BODY_FOREARM,
+    SM_BODY_HAND,
+    SM_NBODY
+};
 /* The articulations of the chain thorax - clavicle - scapula - humerus - forearm: articulation k joins body k
  * and body k + 1. Moment arms are given about each. */
-#define SM_ARTICULATION_TABLE(X) X(SC, "sc") X(AC, "ac") X(GH, "gh") X(ELBOW, "elbow")
+#define SM_ARTICULATION_TABLE(X)        X(SC, "sc") X(AC, "ac") X(GH, "gh") X(ELBOW, "elbow")
 #define SM_ENUM_ARTICULATION_(id, name) SM_ARTICULATION_##id,
 enum { SM_ARTICULATION_TABLE(SM_ENUM_ARTICULATION_) SM_NARTICULATION };
 #undef SM_ENUM_ARTICULATION_
@@ -281,6 +305,7 @@ enum {
  * 1s dropped), stored flat. sm_data holds the same fields (with their natural C shapes); sm_run_geometry
  * copies them out, mirrored for the left side (points and directions: x negated; moment arms, angular velocities
  * and the elbow axis, axial vectors: y and z negated; frames: columns mirrored, so they are left-handed). */
+// clang-format off
 #define SM_GEOMETRY_TABLE(X)                                                                                \
     X(double, body_R, SM_NBODY, 3, 3, "body frames: row-major, columns = ISB x, y, z axes, global")         \
     X(double, body_p, SM_NBODY, 3, 1, "body frame origins, global, m")                                      \
@@ -308,9 +333,12 @@ enum {
     X(double, glenoid_R, 3, 3, 1, "row-major, columns: glenoid normal (towards the head), superior, anterior") \
     X(double, glenoid_centre, 3, 1, 1, "glenoid centre, m")                                                 \
     X(double, elbow_axis, 3, 1, 1, "unit elbow flexion axis (humerus z; left side: mirrored as an axial vector)")
+// clang-format on
 
 #define SM_GEOMETRY_MEMBER_(type, name, d0, d1, d2, desc) type name[(d0) * (d1) * (d2)];
-typedef struct { SM_GEOMETRY_TABLE(SM_GEOMETRY_MEMBER_) } sm_geometry;
+typedef struct {
+    SM_GEOMETRY_TABLE(SM_GEOMETRY_MEMBER_)
+} sm_geometry;
 #undef SM_GEOMETRY_MEMBER_
 
 /* Segments with their own mass (the clavicle and scapula are massless, seed section 2.4.1). */
@@ -323,6 +351,7 @@ enum { SM_SEG_UPPER_ARM = 0, SM_SEG_FOREARM, SM_SEG_HAND, SM_NSEG };
  * single source of the options of the Python API (shoulder_fmu.model.Options, in table units) and of the FMU's
  * parameters (the same names). filter_cutoff is for whoever differentiates the posture (the Python analysis with
  * zero lag, the FMU causally): a frame takes the derivatives as inputs. */
+// clang-format off
 #define SM_OPTION_TABLE(X)                                                                                  \
     X(STATURE, stature, double, SM_QTY_LENGTH, 1.755, 1.0, 2.5, NULL,                                       \
       "body height of the worker (default: the 50th-percentile man of 3DSSPP's NHANES population)")       \
@@ -347,8 +376,11 @@ enum { SM_SEG_UPPER_ARM = 0, SM_SEG_FOREARM, SM_SEG_HAND, SM_NSEG };
     X(FILTER_CUTOFF, filter_cutoff, double, SM_QTY_FREQ, 6.0, 0.0, 1e3, NULL,                               \
       "cut-off of the 2nd-order Butterworth low-pass the posture is differentiated through (6 Hz as in "    \
       "Dickerson, Chaffin & Hughes 2007; zero-lag over a recording, causal in the FMU); 0: no filter")
+// clang-format on
 #define SM_OPTION_MEMBER_(id, member, type, qty, def, lo, hi, items, desc) type member;
-typedef struct { SM_OPTION_TABLE(SM_OPTION_MEMBER_) } sm_options;
+typedef struct {
+    SM_OPTION_TABLE(SM_OPTION_MEMBER_)
+} sm_options;
 #undef SM_OPTION_MEMBER_
 #define SM_ENUM_OPTION_(id, member, type, qty, def, lo, hi, items, desc) SM_OPT_##id,
 enum { SM_OPTION_TABLE(SM_ENUM_OPTION_) SM_NOPTION };
@@ -412,7 +444,7 @@ SM_API sm_status sm_run(const sm_model* m, sm_data* d, int n, const sm_input* in
  * weights of sum cost_i x_i^3 and the bounds (relax_capacity = 1: without the muscles' upper bounds);
  * sm_frame_solution takes a solution x of that problem and writes the frame's outputs like sm_step.
  * capacity_exceeded: 1 when the bounded problem had no solution and x solves the relaxed one. */
-SM_API int sm_problem_unknowns(void);  /* SM_NX */
+SM_API int sm_problem_unknowns(void); /* SM_NX */
 /* The output that reports unknown i (SM_OUT_*; -1 outside): the tensions as they are, the contact forces as the force
  * of the distal body on the proximal one (minus the unknowns), the stability coefficients split canonically. */
 SM_API int sm_problem_unknown_output(int i);
@@ -487,7 +519,6 @@ SM_API void sm_angles_to_matrix(int sequence, const double angles[3], double R[9
  * result stays finite and continuous along a path that passes through it. */
 SM_API void sm_matrix_to_angles(int sequence, const double R[9], const double* hint, double angles[3]);
 
-
 /* ---- dense solver --------------------------------------------------------------------------------------
  * The optimiser of the muscle force problem (seed 2.4.4), exposed on its own for tests and research:
  *     minimise  sum_i cost_i x_i^3   subject to   A x = b,   lo <= x <= hi
@@ -498,15 +529,17 @@ SM_API void sm_matrix_to_angles(int sequence, const double R[9], const double* h
  * Method, convergence criterion and warm start: docs/solver.md. No allocation, no globals, no printing. */
 #define SM_IPM_MAXN 64
 #define SM_IPM_MAXM 24
-#define SM_IPM_INF 1e20
+#define SM_IPM_INF  1e20
 
 /* X(ID, name, description) */
+// clang-format off
 #define SM_IPM_STATUS_TABLE(X)                                                                              \
     X(CONVERGED, "converged", "the three tolerances are met")                                               \
     X(MAX_ITER, "max_iter", "iteration limit: x is the last iterate")                                       \
     X(INFEASIBLE, "infeasible", "certified: no x satisfies A x = b within the bounds (x: the last iterate)") \
     X(NUMERICAL, "numerical", "the Newton systems could not be solved accurately (x: the last good iterate)") \
     X(BAD_INPUT, "bad_input", "sizes, NaN/inf in A, b or cost, lo > hi, a negative cost, a zero row of A")
+// clang-format on
 #define SM_ENUM_IPM_STATUS_(id, name, desc) SM_IPM_##id,
 typedef enum { SM_IPM_STATUS_TABLE(SM_ENUM_IPM_STATUS_) SM_IPM_NSTATUS } sm_ipm_status;
 #undef SM_ENUM_IPM_STATUS_
@@ -522,7 +555,7 @@ typedef struct {
 } sm_ipm_settings;
 
 typedef struct {
-    int status;           /* sm_ipm_status */
+    int status; /* sm_ipm_status */
     int iterations;
     double objective;     /* sum cost_i x_i^3 at the returned x */
     double residual;      /* |A x - b|_2 at the returned x, in the units of b */

@@ -10,13 +10,19 @@ void sm_angles_to_matrix(int sequence, const double angles[3], double R[9]) {
     double A[9], B[9], C[9];
     switch (sequence) {
     case SM_SEQ_YXY: /* ISB humerothoracic: elevation is a negative rotation about x */
-        rot(A, 1, angles[0]); rot(B, 0, -angles[1]); rot(C, 1, angles[2]);
+        rot(A, 1, angles[0]);
+        rot(B, 0, -angles[1]);
+        rot(C, 1, angles[2]);
         break;
     case SM_SEQ_321: /* seed eq. 3 is the global-to-local matrix of Rz(psi) Ry(theta) Rx(phi) */
-        rot(A, 2, angles[0]); rot(B, 1, angles[1]); rot(C, 0, angles[2]);
+        rot(A, 2, angles[0]);
+        rot(B, 1, angles[1]);
+        rot(C, 0, angles[2]);
         break;
     default: /* SM_SEQ_231, seed eq. 4: global-to-local matrix of Ry(psi) Rz(theta) Rx(phi) */
-        rot(A, 1, angles[0]); rot(B, 2, angles[1]); rot(C, 0, angles[2]);
+        rot(A, 1, angles[0]);
+        rot(B, 2, angles[1]);
+        rot(C, 0, angles[2]);
         break;
     }
     m3_mul(R, A, B);

@@ -4,7 +4,8 @@
 #include "sm_internal.h"
 
 /* Adds one segment's gravity and (when inertial) inertial loads to F and M, moments about point o. */
-static void add_segment(const sm_model* m, const sm_data* d, int seg, const double o[3], int inertial, double F[3], double M[3]) {
+static void add_segment(const sm_model* m, const sm_data* d, int seg, const double o[3], int inertial, double F[3],
+                        double M[3]) {
     const sm_segment* g = &m->seg[seg];
     static const int BODY_OF_SEGMENT[SM_NSEG] = {SM_BODY_HUMERUS, SM_BODY_FOREARM, SM_BODY_HAND};
     double f[3] = {0.0, 0.0, -g->mass * m->opt.gravity}, r[3], t[3];
@@ -19,7 +20,10 @@ static void add_segment(const sm_model* m, const sm_data* d, int seg, const doub
         double wl[3], al[3], Iw[3], Ia[3], h[3];
         m3_tmulv(wl, R, d->seg_omega[seg]);
         m3_tmulv(al, R, d->seg_alpha[seg]);
-        for (int k = 0; k < 3; k++) { Iw[k] = g->inertia[k] * wl[k]; Ia[k] = g->inertia[k] * al[k]; }
+        for (int k = 0; k < 3; k++) {
+            Iw[k] = g->inertia[k] * wl[k];
+            Ia[k] = g->inertia[k] * al[k];
+        }
         m3_mulv(Iw, R, Iw);
         m3_mulv(Ia, R, Ia);
         v3_cross(h, d->seg_omega[seg], Iw);
@@ -29,7 +33,8 @@ static void add_segment(const sm_model* m, const sm_data* d, int seg, const doub
 }
 
 /* Loads at wrist, elbow and shoulder, each from the previous joint's load plus one more segment. */
-static void propagate(const sm_model* m, const sm_data* d, int inertial, double F[SM_NJOINT][3], double M[SM_NJOINT][3]) {
+static void propagate(const sm_model* m, const sm_data* d, int inertial, double F[SM_NJOINT][3],
+                      double M[SM_NJOINT][3]) {
     const double* centre[SM_NJOINT] = {d->wrist, d->elbow, d->gh};
     double r[3], t[3];
     v3_copy(F[SM_JOINT_WRIST], d->in.hand_force);

@@ -27,7 +27,8 @@ enum { ROW_ELBOW = 0, ROW_ARM = 1, ROW_SCAPULA = 7, ROW_CLAVICLE = 13, ROW_STABI
 static int on_arm(int body) { return body == SM_BODY_HUMERUS || body == SM_BODY_FOREARM || body == SM_BODY_HAND; }
 
 /* Column col gets the wrench of a unit force u at p on the free body whose 6 rows start at row (moments about o). */
-static void add_wrench(double* A, int row, int col, const double u[3], const double p[3], const double o[3], double inv_len) {
+static void add_wrench(double* A, int row, int col, const double u[3], const double p[3], const double o[3],
+                       double inv_len) {
     double r[3], t[3];
     v3_sub(r, p, o);
     v3_cross(t, r, u);
@@ -59,7 +60,8 @@ static void add_ligament(sm_data* d, int l, const int body[2], double inv_len) {
         const double* p = d->ligament_point[l][e];
         if (on_arm(b) && !on_arm(other)) add_wrench(d->A, ROW_ARM, col, u, p, d->gh, inv_len);
         if (b == SM_BODY_SCAPULA && other != SM_BODY_SCAPULA) add_wrench(d->A, ROW_SCAPULA, col, u, p, d->ac, inv_len);
-        if (b == SM_BODY_CLAVICLE && other != SM_BODY_CLAVICLE) add_wrench(d->A, ROW_CLAVICLE, col, u, p, d->sc, inv_len);
+        if (b == SM_BODY_CLAVICLE && other != SM_BODY_CLAVICLE)
+            add_wrench(d->A, ROW_CLAVICLE, col, u, p, d->sc, inv_len);
     }
 }
 
@@ -171,7 +173,8 @@ void sm_accept_solution(const sm_model* m, sm_data* d, const double* x, int solv
     d->residual = sqrt(r2);
     d->objective = objective;
     if (solver_status != SM_IPM_CONVERGED)
-        sm_report(d, SM_WARNING, "muscle force solver: %s", d->ipm_info.message[0] ? d->ipm_info.message : "not converged");
+        sm_report(d, SM_WARNING, "muscle force solver: %s",
+                  d->ipm_info.message[0] ? d->ipm_info.message : "not converged");
     else if (d->capacity_exceeded)
         sm_report(d, SM_WARNING, "the task exceeds the subject's muscle capacity: solved without the maximum forces");
 }
@@ -202,7 +205,8 @@ static double polygon_boundary(const sm_model* m, double phi, int* edge, double*
  * is canonical: the shear ratio point P = t B, B on the polygon's boundary, gets t of the two vertices of B's edge
  * and 1 - t of the polygon's centre, written as a fixed combination of all 8 vertices (opposite vertices k and
  * k + 4 weighted r_{k+4} : r_k so their shears cancel). */
-static void canonical_coefficients(const sm_model* m, double compression, double shear_sup, double shear_ant, double c[SM_NSTABILITY]) {
+static void canonical_coefficients(const sm_model* m, double compression, double shear_sup, double shear_ant,
+                                   double c[SM_NSTABILITY]) {
     memset(c, 0, SM_NSTABILITY * sizeof(double));
     if (compression <= 0.0) return;
     int edge;
@@ -219,11 +223,17 @@ static void canonical_coefficients(const sm_model* m, double compression, double
 }
 
 int sm_problem_unknown_output(int i) {
-    static const struct { int unknown, output; } GROUPS[] = {
-        {SM_X_MUSCLE, SM_OUT_MUSCLE_BICEPS_1}, {SM_X_LIGAMENT, SM_OUT_LIGAMENT_CORACOHUMERAL},
-        {SM_X_SC, SM_OUT_SC_FORCE_X}, {SM_X_AC, SM_OUT_AC_FORCE_X}, {SM_X_GH, SM_OUT_GH_FORCE_X},
-        {SM_X_SCAPULOTHORACIC, SM_OUT_SCAPULOTHORACIC_SUPERIOR}, {SM_X_STABILITY, SM_OUT_STABILITY_COEFFICIENT_1},
-        {SM_X_SC_MOMENT, SM_OUT_SC_AXIAL_MOMENT}, {SM_NX, -1}};
+    static const struct {
+        int unknown, output;
+    } GROUPS[] = {{SM_X_MUSCLE, SM_OUT_MUSCLE_BICEPS_1},
+                  {SM_X_LIGAMENT, SM_OUT_LIGAMENT_CORACOHUMERAL},
+                  {SM_X_SC, SM_OUT_SC_FORCE_X},
+                  {SM_X_AC, SM_OUT_AC_FORCE_X},
+                  {SM_X_GH, SM_OUT_GH_FORCE_X},
+                  {SM_X_SCAPULOTHORACIC, SM_OUT_SCAPULOTHORACIC_SUPERIOR},
+                  {SM_X_STABILITY, SM_OUT_STABILITY_COEFFICIENT_1},
+                  {SM_X_SC_MOMENT, SM_OUT_SC_AXIAL_MOMENT},
+                  {SM_NX, -1}};
     if (i < 0 || i >= SM_NX) return -1;
     int g = 0;
     while (i >= GROUPS[g + 1].unknown) g++;
@@ -239,7 +249,8 @@ void sm_force_outputs(const sm_model* m, const sm_data* d, double* out) {
     }
     for (int l = 0; l < SM_NLIGAMENT; l++) out[SM_OUT_LIGAMENT_CORACOHUMERAL + l] = x[SM_X_LIGAMENT + l];
     /* reported as the force of the distal body on the proximal one: minus the unknowns */
-    const int unknown[3] = {SM_X_SC, SM_X_AC, SM_X_GH}, at[3] = {SM_OUT_SC_FORCE_X, SM_OUT_AC_FORCE_X, SM_OUT_GH_FORCE_X};
+    const int unknown[3] = {SM_X_SC, SM_X_AC, SM_X_GH},
+              at[3] = {SM_OUT_SC_FORCE_X, SM_OUT_AC_FORCE_X, SM_OUT_GH_FORCE_X};
     double gh[3];
     for (int j = 0; j < 3; j++)
         for (int k = 0; k < 3; k++) out[at[j] + k] = -x[unknown[j] + k] * (left && k == 0 ? -1.0 : 1.0);
@@ -259,7 +270,8 @@ void sm_force_outputs(const sm_model* m, const sm_data* d, double* out) {
         if (compression <= 0.0)
             margin = -1.0;
         else if (shear > 1e-12 * compression)
-            margin = 1.0 - (shear / compression) / polygon_boundary(m, atan2(shear_ant, shear_sup), &edge, &edge_weight);
+            margin =
+                1.0 - (shear / compression) / polygon_boundary(m, atan2(shear_ant, shear_sup), &edge, &edge_weight);
     }
     out[SM_OUT_GH_STABILITY_MARGIN] = margin;
     out[SM_OUT_SCAPULOTHORACIC_SUPERIOR] = x[SM_X_SCAPULOTHORACIC + SM_CONTACT_SUPERIOR];

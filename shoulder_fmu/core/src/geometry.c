@@ -37,8 +37,10 @@ sm_status sm_scale_geometry(sm_model* m, char* err, size_t errlen) {
     for (int i = 0; i < SM_NMUSCLE; i++) {
         const sm_muscle_row* row = &t->muscle[i];
         if (strcmp(row->name, MUSCLE_NAMES[i]) != 0) {
-            snprintf(err, errlen, "geometry_tables.c lists muscle %d as %s, shoulder.h as %s: regenerate the tables "
-                     "(python -m shoulder_fmu.authoring.geometry)", i, row->name, MUSCLE_NAMES[i]);
+            snprintf(err, errlen,
+                     "geometry_tables.c lists muscle %d as %s, shoulder.h as %s: regenerate the tables "
+                     "(python -m shoulder_fmu.authoring.geometry)",
+                     i, row->name, MUSCLE_NAMES[i]);
             return SM_ERROR;
         }
         for (int e = 0; e < 2; e++) m->muscle_body[i][e] = row->body[e];

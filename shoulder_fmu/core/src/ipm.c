@@ -11,26 +11,26 @@
 #include "ipm.h"
 #include "sm_math.h"
 
-#define RANK_TOL 1e-10        /* a column or row is dependent below this norm (row-equilibrated units) */
+#define RANK_TOL        1e-10 /* a column or row is dependent below this norm (row-equilibrated units) */
 #define CONSISTENCY_TOL 1e-8  /* dependent equalities must agree to this fraction of |b| */
 /* Starting points (tuned on random shoulder-shaped problems, docs/solver.md): the distance from the bounds in
  * units of the force scale, and the starting complementarity as a fraction of margin x the largest gradient. */
-#define MARGIN_COLD 1.0
-#define MU0_COLD 0.01
-#define MARGIN_WARM 0.01 /* from the previous solution: close to it, yet interior */
-#define MU0_WARM 0.3
-#define WARM_RESIDUAL 0.3 /* a guess violating the reduced equalities by more (relative to |b|) is not used */
-#define SHIFT_MU0 1.0     /* warm start with multipliers: mu0 = this x change x objective / bounds ... */
-#define SHIFT_FLOOR 1e-12 /* ... the change (relative residuals of the guess) taken as at least this */
-#define SHIFT_LOWER 0.1   /* ... and every lower slack at least this x change */
-#define MU_COUPLING 0.3     /* centring target >= this x mu_start x (primal residual / its start value) */
-#define STEP_FRACTION 0.99    /* fraction of the step to the boundary ... */
+#define MARGIN_COLD        1.0
+#define MU0_COLD           0.01
+#define MARGIN_WARM        0.01 /* from the previous solution: close to it, yet interior */
+#define MU0_WARM           0.3
+#define WARM_RESIDUAL      0.3    /* a guess violating the reduced equalities by more (relative to |b|) is not used */
+#define SHIFT_MU0          1.0    /* warm start with multipliers: mu0 = this x change x objective / bounds ... */
+#define SHIFT_FLOOR        1e-12  /* ... the change (relative residuals of the guess) taken as at least this */
+#define SHIFT_LOWER        0.1    /* ... and every lower slack at least this x change */
+#define MU_COUPLING        0.3    /* centring target >= this x mu_start x (primal residual / its start value) */
+#define STEP_FRACTION      0.99   /* fraction of the step to the boundary ... */
 #define STEP_FRACTION_LATE 0.9999 /* ... once the equalities hold (no certificate possible) */
-#define MIN_STEP 1e-10        /* a shorter step means the Newton directions are no longer useful */
-#define OBJECTIVE_FLOOR 1e-6  /* scaled units (largest cost 1, force scale 1): floors of the relative tests */
-#define INFEASIBLE_TOL 1e-9   /* Farkas certificate margin, scaled units */
-#define REGULARIZATION 1e-8  /* proximal term on every variable: bounds diag^-1 for cost-free ones */
-#define SIGN_TOL 1e-12        /* certificate: tolerated wrong sign against an absent bound */
+#define MIN_STEP           1e-10  /* a shorter step means the Newton directions are no longer useful */
+#define OBJECTIVE_FLOOR    1e-6   /* scaled units (largest cost 1, force scale 1): floors of the relative tests */
+#define INFEASIBLE_TOL     1e-9   /* Farkas certificate margin, scaled units */
+#define REGULARIZATION     1e-8   /* proximal term on every variable: bounds diag^-1 for cost-free ones */
+#define SIGN_TOL           1e-12  /* certificate: tolerated wrong sign against an absent bound */
 
 void sm_ipm_default_settings(sm_ipm_settings* s) {
     s->max_iter = 100;
@@ -45,7 +45,9 @@ size_t sm_ipm_work_size(void) { return sizeof(sm_ipm_work); }
 #define SM_IPM_STATUS_NAME_(id, name, desc) name,
 static const char* const STATUS_NAMES[SM_IPM_NSTATUS] = {SM_IPM_STATUS_TABLE(SM_IPM_STATUS_NAME_)};
 #undef SM_IPM_STATUS_NAME_
-const char* sm_ipm_status_name(int status) { return status >= 0 && status < SM_IPM_NSTATUS ? STATUS_NAMES[status] : NULL; }
+const char* sm_ipm_status_name(int status) {
+    return status >= 0 && status < SM_IPM_NSTATUS ? STATUS_NAMES[status] : NULL;
+}
 int sm_ipm_max_unknowns(void) { return SM_IPM_MAXN; }
 int sm_ipm_max_equations(void) { return SM_IPM_MAXM; }
 
@@ -111,8 +113,10 @@ static double norm_inf(const double* a, int n) {
 /* ---- input --------------------------------------------------------------------------------------------- */
 static int check_input(const sm_ipm_settings* set, int n, int m, const double* A, const double* b, const double* cost,
                        const double* lo, const double* hi, const double* x, sm_ipm_info* info) {
-    if (n < 1 || n > SM_IPM_MAXN) return fail(info, SM_IPM_BAD_INPUT, "n = %d variables: expected 1 to %d", n, SM_IPM_MAXN);
-    if (m < 1 || m > SM_IPM_MAXM) return fail(info, SM_IPM_BAD_INPUT, "m = %d equalities: expected 1 to %d", m, SM_IPM_MAXM);
+    if (n < 1 || n > SM_IPM_MAXN)
+        return fail(info, SM_IPM_BAD_INPUT, "n = %d variables: expected 1 to %d", n, SM_IPM_MAXN);
+    if (m < 1 || m > SM_IPM_MAXM)
+        return fail(info, SM_IPM_BAD_INPUT, "m = %d equalities: expected 1 to %d", m, SM_IPM_MAXM);
     if (!A || !b || !cost || !lo || !hi || !x) return fail(info, SM_IPM_BAD_INPUT, "an array argument is NULL");
     if (set->max_iter < 0 || !(set->tol_primal > 0) || !(set->tol_dual > 0) || !(set->tol_gap > 0))
         return fail(info, SM_IPM_BAD_INPUT, "settings: max_iter must be >= 0 and the tolerances > 0");
@@ -122,7 +126,8 @@ static int check_input(const sm_ipm_settings* set, int n, int m, const double* A
         if (!isfinite(row)) /* (NaN and inf reach the sum: the entries are searched only then) */
             for (int j = 0; j < n; j++) {
                 const double a = A[(size_t)i * n + j];
-                if (!isfinite(a)) return fail(info, SM_IPM_BAD_INPUT, "A[%d][%d] = %g: expected a finite number", i, j, a);
+                if (!isfinite(a))
+                    return fail(info, SM_IPM_BAD_INPUT, "A[%d][%d] = %g: expected a finite number", i, j, a);
             }
         if (row == 0.0) return fail(info, SM_IPM_BAD_INPUT, "row %d of A is zero: the equality constrains nothing", i);
         if (!isfinite(b[i])) return fail(info, SM_IPM_BAD_INPUT, "b[%d] = %g: expected a finite number", i, b[i]);
@@ -131,11 +136,12 @@ static int check_input(const sm_ipm_settings* set, int n, int m, const double* A
         if (!isfinite(cost[j]) || cost[j] < 0)
             return fail(info, SM_IPM_BAD_INPUT, "cost[%d] = %g: expected a finite number >= 0", j, cost[j]);
         if (isnan(lo[j]) || isnan(hi[j]) || lo[j] > hi[j] || lo[j] >= SM_IPM_INF || hi[j] <= -SM_IPM_INF)
-            return fail(info, SM_IPM_BAD_INPUT, "bounds of x[%d] = [%g, %g]: expected lo <= hi, lo < +inf, hi > -inf", j,
-                        lo[j], hi[j]);
+            return fail(info, SM_IPM_BAD_INPUT, "bounds of x[%d] = [%g, %g]: expected lo <= hi, lo < +inf, hi > -inf",
+                        j, lo[j], hi[j]);
         if (cost[j] > 0 && !(lo[j] >= 0))
-            return fail(info, SM_IPM_BAD_INPUT, "x[%d] has cost %g but lower bound %g: a cost needs lo >= 0 (x^3 is convex only there)",
-                        j, cost[j], lo[j]);
+            return fail(info, SM_IPM_BAD_INPUT,
+                        "x[%d] has cost %g but lower bound %g: a cost needs lo >= 0 (x^3 is convex only there)", j,
+                        cost[j], lo[j]);
         if (set->warm_start && !isfinite(x[j]))
             return fail(info, SM_IPM_BAD_INPUT, "warm start x[%d] = %g: expected a finite number", j, x[j]);
     }
@@ -151,8 +157,12 @@ static int check_input(const sm_ipm_settings* set, int n, int m, const double* A
  * row) needs no reflection, and a reflector only touches the rows where it is nonzero. */
 static void swap_rows(sm_ipm_work* w, int a, int b) {
     double t[SM_IPM_N];
-    memcpy(t, w->Abar[a], sizeof t); memcpy(w->Abar[a], w->Abar[b], sizeof t); memcpy(w->Abar[b], t, sizeof t);
-    const double s = w->bbar[a]; w->bbar[a] = w->bbar[b]; w->bbar[b] = s;
+    memcpy(t, w->Abar[a], sizeof t);
+    memcpy(w->Abar[a], w->Abar[b], sizeof t);
+    memcpy(w->Abar[b], t, sizeof t);
+    const double s = w->bbar[a];
+    w->bbar[a] = w->bbar[b];
+    w->bbar[b] = s;
 }
 
 /* Step k: H = I - beta v v^T with v = Qf[k][k..m) (zero where the column is), applied to rows k..m-1. */
@@ -161,7 +171,8 @@ static void reflect_rows(sm_ipm_work* w, int k) {
     const double* v = w->Qf[k];
     const double beta = w->free_beta[k];
     int rows[SM_IPM_M], n = 0;
-    for (int i = k; i < m; i++) if (v[i] != 0.0) rows[n++] = i;
+    for (int i = k; i < m; i++)
+        if (v[i] != 0.0) rows[n++] = i;
     double t[SM_IPM_N], tb = 0.0;
     memset(t, 0, (size_t)nb * sizeof *t);
     for (int q = 0; q < n; q++) {
@@ -186,21 +197,37 @@ static int eliminate_free_columns(sm_ipm_work* w) {
         double best = -1.0;
         for (int c = k; c < nf; c++) {
             const double nrm = dot(w->Qf[c] + k, w->Qf[c] + k, m - k);
-            if (nrm > best) { best = nrm; p = c; }
+            if (nrm > best) {
+                best = nrm;
+                p = c;
+            }
         }
         if (sqrt(best) <= RANK_TOL * largest) break;
         if (p != k) {
             double t[SM_IPM_M];
-            memcpy(t, w->Qf[k], sizeof t); memcpy(w->Qf[k], w->Qf[p], sizeof t); memcpy(w->Qf[p], t, sizeof t);
-            const int v = w->free_var[k]; w->free_var[k] = w->free_var[p]; w->free_var[p] = v;
-            for (int c = 0; c < k; c++) { const double r = w->Rf[c][k]; w->Rf[c][k] = w->Rf[c][p]; w->Rf[c][p] = r; }
+            memcpy(t, w->Qf[k], sizeof t);
+            memcpy(w->Qf[k], w->Qf[p], sizeof t);
+            memcpy(w->Qf[p], t, sizeof t);
+            const int v = w->free_var[k];
+            w->free_var[k] = w->free_var[p];
+            w->free_var[p] = v;
+            for (int c = 0; c < k; c++) {
+                const double r = w->Rf[c][k];
+                w->Rf[c][k] = w->Rf[c][p];
+                w->Rf[c][p] = r;
+            }
         }
         int q = k;
-        for (int i = k + 1; i < m; i++) if (fabs(w->Qf[k][i]) > fabs(w->Qf[k][q])) q = i;
+        for (int i = k + 1; i < m; i++)
+            if (fabs(w->Qf[k][i]) > fabs(w->Qf[k][q])) q = i;
         w->free_row[k] = q;
         if (q != k) {
             swap_rows(w, k, q);
-            for (int c = k; c < nf; c++) { const double t = w->Qf[c][k]; w->Qf[c][k] = w->Qf[c][q]; w->Qf[c][q] = t; }
+            for (int c = k; c < nf; c++) {
+                const double t = w->Qf[c][k];
+                w->Qf[c][k] = w->Qf[c][q];
+                w->Qf[c][q] = t;
+            }
         }
         double* v = w->Qf[k];
         const double head = v[k], norm = sqrt(best);
@@ -239,11 +266,16 @@ static int orthonormalise_rows(sm_ipm_work* w, int m) {
     int k = 0;
     for (; k < m; k++) {
         int p = k;
-        for (int i = k + 1; i < m; i++) if (norm2[i] > norm2[p]) p = i;
+        for (int i = k + 1; i < m; i++)
+            if (norm2[i] > norm2[p]) p = i;
         if (p != k) {
             swap_rows(w, k, p);
-            double t = start2[k]; start2[k] = start2[p]; start2[p] = t;
-            t = norm2[k]; norm2[k] = norm2[p]; norm2[p] = t;
+            double t = start2[k];
+            start2[k] = start2[p];
+            start2[p] = t;
+            t = norm2[k];
+            norm2[k] = norm2[p];
+            norm2[p] = t;
         }
         double nrm2 = dot(w->Abar[k], w->Abar[k], nb);
         if (nrm2 < 0.5 * start2[k]) {
@@ -272,11 +304,20 @@ static int orthonormalise_rows(sm_ipm_work* w, int m) {
 static int reduce(sm_ipm_work* w, int n, int m, const double* A, const double* b, const double* lo, const double* hi,
                   sm_ipm_info* info) {
     int fixed[SM_IPM_N], nfixed = 0;
-    w->n = n; w->m = m; w->nb = w->nf = 0;
+    w->n = n;
+    w->m = m;
+    w->nb = w->nf = 0;
     for (int j = 0; j < n; j++) {
-        if (lo[j] == hi[j]) { w->kind[j] = SM_IPM_FIXED; fixed[nfixed++] = j; }
-        else if (absent(lo[j]) && absent(hi[j])) { w->kind[j] = SM_IPM_FREE; w->free_var[w->nf++] = j; }
-        else { w->kind[j] = SM_IPM_BOUNDED; w->bounded[w->nb++] = j; }
+        if (lo[j] == hi[j]) {
+            w->kind[j] = SM_IPM_FIXED;
+            fixed[nfixed++] = j;
+        } else if (absent(lo[j]) && absent(hi[j])) {
+            w->kind[j] = SM_IPM_FREE;
+            w->free_var[w->nf++] = j;
+        } else {
+            w->kind[j] = SM_IPM_BOUNDED;
+            w->bounded[w->nb++] = j;
+        }
     }
     double scale = 0.0; /* of the row-equilibrated right-hand side, before the reduction */
     for (int i = 0; i < m; i++) {
@@ -295,7 +336,8 @@ static int reduce(sm_ipm_work* w, int n, int m, const double* A, const double* b
         if (fabs(w->bbar[i]) > CONSISTENCY_TOL * scale)
             return fail(info, SM_IPM_INFEASIBLE,
                         "the equalities are inconsistent: a combination of rows of A is zero but the same "
-                        "combination of b is not (rank %d of %d)", w->kf + w->r, m);
+                        "combination of b is not (rank %d of %d)",
+                        w->kf + w->r, m);
     return SM_IPM_CONVERGED;
 }
 
@@ -437,7 +479,9 @@ static double guess_residual(sm_ipm_work* w, const double* x) {
 }
 
 /* ---- iterations ------------------------------------------------------------------------------------------ */
-typedef struct { double objective, complementarity, dual_scale; } measures;
+typedef struct {
+    double objective, complementarity, dual_scale;
+} measures;
 
 static measures residuals(sm_ipm_work* w) {
     const int nb = w->nb, r = w->r;
@@ -463,7 +507,7 @@ static int factor_normal(sm_ipm_work* w) {
     for (int i = 0; i < r; i++) {
         double row[SM_IPM_N]; /* row i of Abar diag^-1 (restrict: the loop vectorises) */
         double* restrict scaled = row;
-        const double *restrict a = w->Abar[i], *restrict d = w->inv_diag;
+        const double* restrict a = w->Abar[i], * restrict d = w->inv_diag;
         for (int j = 0; j < nb; j++) scaled[j] = a[j] * d[j];
         for (int k = 0; k <= i; k++) w->normal[i][k] = dot(scaled, w->Abar[k], nb);
     }
@@ -541,11 +585,15 @@ static int certifies_infeasible(const sm_ipm_work* w, const double* y) {
     for (int j = 0; j < nb; j++) {
         const double t = aty[j] / ny;
         if (t > 0) {
-            if (w->has_hi[j]) margin -= t * w->hi[j];
-            else if (t > SIGN_TOL) return 0;
+            if (w->has_hi[j])
+                margin -= t * w->hi[j];
+            else if (t > SIGN_TOL)
+                return 0;
         } else if (t < 0) {
-            if (w->has_lo[j]) margin -= t * w->lo[j];
-            else if (-t > SIGN_TOL) return 0;
+            if (w->has_lo[j])
+                margin -= t * w->lo[j];
+            else if (-t > SIGN_TOL)
+                return 0;
         }
     }
     return margin > INFEASIBLE_TOL;
@@ -575,7 +623,9 @@ static void map_back(const sm_ipm_work* w, const double* A, const double* b, con
     for (int i = 0; i < m; i++) t[i] = (b[i] - dot(A + (size_t)i * n, x, n)) * w->row_scale[i]; /* (x free = 0 here) */
     for (int k = 0; k < w->kf; k++) { /* the reduction's row swaps and reflections, in order */
         const int q = w->free_row[k];
-        const double s = t[k]; t[k] = t[q]; t[q] = s;
+        const double s = t[k];
+        t[k] = t[q];
+        t[q] = s;
         axpy(t + k, -w->free_beta[k] * dot(w->Qf[k] + k, t + k, m - k), w->Qf[k] + k, m - k);
     }
     for (int k = w->kf - 1; k >= 0; k--) {
@@ -586,7 +636,8 @@ static void map_back(const sm_ipm_work* w, const double* A, const double* b, con
     for (int k = 0; k < w->kf; k++) x[w->free_var[k]] = c[k];
 }
 
-static void report(sm_ipm_info* info, int n, int m, const double* A, const double* b, const double* cost, const double* x) {
+static void report(sm_ipm_info* info, int n, int m, const double* A, const double* b, const double* cost,
+                   const double* x) {
     double r2 = 0.0, f = 0.0;
     for (int i = 0; i < m; i++) {
         const double ri = dot(A + (size_t)i * n, x, n) - b[i];
@@ -617,7 +668,10 @@ static int finite_direction(const sm_ipm_work* w) {
 int sm_ipm_solve(sm_ipm_work* w, const sm_ipm_settings* settings, int n, int m, const double* A, const double* b,
                  const double* cost, const double* lo, const double* hi, double* x, sm_ipm_info* info) {
     sm_ipm_settings defaults;
-    if (!settings) { sm_ipm_default_settings(&defaults); settings = &defaults; }
+    if (!settings) {
+        sm_ipm_default_settings(&defaults);
+        settings = &defaults;
+    }
     memset(info, 0, sizeof *info);
     if (!w) return fail(info, SM_IPM_BAD_INPUT, "the workspace is NULL");
     if (check_input(settings, n, m, A, b, cost, lo, hi, x, info) != SM_IPM_CONVERGED) {
@@ -633,8 +687,10 @@ int sm_ipm_solve(sm_ipm_work* w, const sm_ipm_settings* settings, int n, int m, 
     const int multipliers = settings->warm_start == 2 && w->has_duals == 1 && w->prev_n == n;
     w->has_duals = 0; /* until this solve converges */
     const double change = settings->warm_start ? guess_residual(w, x) : HUGE_VAL;
-    if (change <= WARM_RESIDUAL && multipliers) start_shifted(w, change);
-    else if (change <= WARM_RESIDUAL) start(w, MARGIN_WARM, MU0_WARM);
+    if (change <= WARM_RESIDUAL && multipliers)
+        start_shifted(w, change);
+    else if (change <= WARM_RESIDUAL)
+        start(w, MARGIN_WARM, MU0_WARM);
     else {
         memcpy(w->x, w->tmp_n, sizeof w->x); /* the least-norm solution left there by scale() */
         start(w, MARGIN_COLD, MU0_COLD);
@@ -672,15 +728,16 @@ int sm_ipm_solve(sm_ipm_work* w, const sm_ipm_settings* settings, int n, int m, 
         const int late = !could_certify(w);
         if (primal > 0.5 * primal_before && !late &&
             (certifies_infeasible(w, w->y) || certifies_infeasible(w, w->dy))) {
-            fail(info, SM_IPM_INFEASIBLE, "infeasible: no x within the bounds satisfies A x = b (Farkas certificate at iteration %d)", it);
+            fail(info, SM_IPM_INFEASIBLE,
+                 "infeasible: no x within the bounds satisfies A x = b (Farkas certificate at iteration %d)", it);
             break;
         }
         primal_before = primal;
         if (it >= settings->max_iter) {
             map_back(w, A, b, lo, x);
             report(info, n, m, A, b, cost, x);
-            fail(info, SM_IPM_MAX_ITER, "iteration limit %d reached (residual %.3g, dual %.3g, gap %.3g)", settings->max_iter,
-                 info->residual, info->dual_residual, info->gap);
+            fail(info, SM_IPM_MAX_ITER, "iteration limit %d reached (residual %.3g, dual %.3g, gap %.3g)",
+                 settings->max_iter, info->residual, info->dual_residual, info->gap);
             break;
         }
         const double mu = w->nbounds ? q.complementarity / w->nbounds : 0.0;
@@ -691,7 +748,10 @@ int sm_ipm_solve(sm_ipm_work* w, const sm_ipm_settings* settings, int n, int m, 
             w->inv_zu[j] = w->has_hi[j] ? 1.0 / w->zu[j] : 0.0;
             w->inv_diag[j] = 1.0 / (w->hess[j] + REGULARIZATION + w->zl[j] * w->inv_sl[j] + w->zu[j] * w->inv_su[j]);
         }
-        if (!factor_normal(w)) { fail(info, SM_IPM_NUMERICAL, "the normal equations broke down at iteration %d", it); break; }
+        if (!factor_normal(w)) {
+            fail(info, SM_IPM_NUMERICAL, "the normal equations broke down at iteration %d", it);
+            break;
+        }
         /* predictor: the affine-scaling direction */
         for (int j = 0; j < nb; j++) {
             w->comp_l[j] = -w->sl[j] * w->zl[j];
@@ -707,7 +767,10 @@ int sm_ipm_solve(sm_ipm_work* w, const sm_ipm_settings* settings, int n, int m, 
         const double ratio = mu > 0 ? min2(1.0, mu_aff / mu) : 0.0;
         /* ... but never below a share of the primal infeasibility that is left: an infeasible problem then
          * keeps the iterates interior while y grows along the Farkas direction */
-        if (it == 0) { mu_start = mu; primal_start = primal; }
+        if (it == 0) {
+            mu_start = mu;
+            primal_start = primal;
+        }
         const double floor_mu = primal_start > 0 ? MU_COUPLING * mu_start * primal / primal_start : 0.0;
         const double target = max2(ratio * ratio * ratio * mu, floor_mu);
         /* corrector: centring towards sigma mu plus Mehrotra's second-order term */
@@ -717,16 +780,25 @@ int sm_ipm_solve(sm_ipm_work* w, const sm_ipm_settings* settings, int n, int m, 
         }
         /* late, the gradient's own second-order term 3 w dx^2 (as Mehrotra's dx dz for the complementarity) */
         double res_dual[SM_IPM_N];
-        for (int j = 0; j < nb; j++) res_dual[j] = w->res_dual[j] + (late ? 3.0 * w->cost[j] * w->ax[j] * w->ax[j] : 0.0);
+        for (int j = 0; j < nb; j++)
+            res_dual[j] = w->res_dual[j] + (late ? 3.0 * w->cost[j] * w->ax[j] * w->ax[j] : 0.0);
         direction(w, res_dual, w->dx, w->dy, w->dzl, w->dzu, w->atdy);
-        const double a = min2(1.0, (late ? STEP_FRACTION_LATE : STEP_FRACTION) * step_to_boundary(w, w->dx, w->dzl, w->dzu));
-        if (!finite_direction(w)) { fail(info, SM_IPM_NUMERICAL, "the Newton direction is not finite at iteration %d", it); break; }
-        if (!(a >= MIN_STEP) && !late && /* a last look for a certificate, the affine direction's too */
-            (certifies_infeasible(w, w->y) || certifies_infeasible(w, w->dy) || certifies_infeasible(w, w->ay))) {
-            fail(info, SM_IPM_INFEASIBLE, "infeasible: no x within the bounds satisfies A x = b (Farkas certificate at iteration %d)", it);
+        const double a =
+            min2(1.0, (late ? STEP_FRACTION_LATE : STEP_FRACTION) * step_to_boundary(w, w->dx, w->dzl, w->dzu));
+        if (!finite_direction(w)) {
+            fail(info, SM_IPM_NUMERICAL, "the Newton direction is not finite at iteration %d", it);
             break;
         }
-        if (!(a >= MIN_STEP)) { fail(info, SM_IPM_NUMERICAL, "step length %.3g at iteration %d: no progress", a, it); break; }
+        if (!(a >= MIN_STEP) && !late && /* a last look for a certificate, the affine direction's too */
+            (certifies_infeasible(w, w->y) || certifies_infeasible(w, w->dy) || certifies_infeasible(w, w->ay))) {
+            fail(info, SM_IPM_INFEASIBLE,
+                 "infeasible: no x within the bounds satisfies A x = b (Farkas certificate at iteration %d)", it);
+            break;
+        }
+        if (!(a >= MIN_STEP)) {
+            fail(info, SM_IPM_NUMERICAL, "step length %.3g at iteration %d: no progress", a, it);
+            break;
+        }
         for (int j = 0; j < nb; j++) {
             w->x[j] += a * w->dx[j];
             w->sl[j] += a * w->dx[j];

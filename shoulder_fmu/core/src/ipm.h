@@ -14,19 +14,19 @@
 #define SM_IPM_M SM_IPM_MAXM
 
 struct sm_ipm_work {
-    int n, m;   /* sizes of the caller's problem */
-    int nb;     /* bounded variables: the unknowns of the interior-point iterations */
-    int nf, kf; /* free variables, and how many of them are determined (rank of their columns) */
-    int r;      /* independent equalities left on the bounded variables */
-    int nbounds; /* finite bounds of the bounded variables (complementarity pairs) */
-    int kind[SM_IPM_N];      /* SM_IPM_FIXED / FREE / BOUNDED, per caller variable */
-    int bounded[SM_IPM_N];   /* reduced index -> caller index */
-    int free_var[SM_IPM_N];  /* free variables in pivot order -> caller index */
-    double row_scale[SM_IPM_M]; /* 1 / |row i of A| */
-    double Qf[SM_IPM_N][SM_IPM_M]; /* free columns, then reflector k in Qf[k][k..m) (first kf) */
-    double Rf[SM_IPM_M][SM_IPM_M]; /* the triangular factor of the free columns, kf x kf */
-    double free_beta[SM_IPM_M];    /* reflector k is I - free_beta[k] v v^T (0: none) ... */
-    int free_row[SM_IPM_M];        /* ... applied after swapping rows k and free_row[k] */
+    int n, m;                        /* sizes of the caller's problem */
+    int nb;                          /* bounded variables: the unknowns of the interior-point iterations */
+    int nf, kf;                      /* free variables, and how many of them are determined (rank of their columns) */
+    int r;                           /* independent equalities left on the bounded variables */
+    int nbounds;                     /* finite bounds of the bounded variables (complementarity pairs) */
+    int kind[SM_IPM_N];              /* SM_IPM_FIXED / FREE / BOUNDED, per caller variable */
+    int bounded[SM_IPM_N];           /* reduced index -> caller index */
+    int free_var[SM_IPM_N];          /* free variables in pivot order -> caller index */
+    double row_scale[SM_IPM_M];      /* 1 / |row i of A| */
+    double Qf[SM_IPM_N][SM_IPM_M];   /* free columns, then reflector k in Qf[k][k..m) (first kf) */
+    double Rf[SM_IPM_M][SM_IPM_M];   /* the triangular factor of the free columns, kf x kf */
+    double free_beta[SM_IPM_M];      /* reflector k is I - free_beta[k] v v^T (0: none) ... */
+    int free_row[SM_IPM_M];          /* ... applied after swapping rows k and free_row[k] */
     double Abar[SM_IPM_M][SM_IPM_N]; /* r x nb equalities on the bounded variables, orthonormal rows */
     double bbar[SM_IPM_M];
     /* the reduced problem in scaled units: x = x_caller / tau, objective = kappa * caller objective */
@@ -35,16 +35,16 @@ struct sm_ipm_work {
     unsigned char has_lo[SM_IPM_N], has_hi[SM_IPM_N];
     /* iterate: primal x, equality multipliers y, bound multipliers zl (x >= lo) and zu (x <= hi) */
     double x[SM_IPM_N], y[SM_IPM_M], zl[SM_IPM_N], zu[SM_IPM_N];
-    double sl[SM_IPM_N], su[SM_IPM_N]; /* slacks x - lo, hi - x, kept apart so that they stay exact near a bound */
+    double sl[SM_IPM_N], su[SM_IPM_N];     /* slacks x - lo, hi - x, kept apart so that they stay exact near a bound */
     double grad[SM_IPM_N], hess[SM_IPM_N]; /* of the objective at x (the Hessian is diagonal) */
     double res_dual[SM_IPM_N], res_primal[SM_IPM_M];
-    double inv_diag[SM_IPM_N];             /* 1 / (Hessian + zl/sl + zu/su + regularisation) */
+    double inv_diag[SM_IPM_N]; /* 1 / (Hessian + zl/sl + zu/su + regularisation) */
     double inv_sl[SM_IPM_N], inv_su[SM_IPM_N], inv_zl[SM_IPM_N], inv_zu[SM_IPM_N]; /* 1/s, 1/z; 0 without the bound */
-    double normal[SM_IPM_M][SM_IPM_M];     /* Abar diag^-1 Abar^T and then its Cholesky factor */
-    double dx[SM_IPM_N], dy[SM_IPM_M], dzl[SM_IPM_N], dzu[SM_IPM_N];     /* combined direction */
-    double ax[SM_IPM_N], ay[SM_IPM_M], azl[SM_IPM_N], azu[SM_IPM_N];     /* affine (predictor) direction */
-    double comp_l[SM_IPM_N], comp_u[SM_IPM_N]; /* right-hand sides of the complementarity rows */
-    double aty[SM_IPM_N], atdy[SM_IPM_N];  /* Abar^T y, updated with the steps; Abar^T dy of the last step */
+    double normal[SM_IPM_M][SM_IPM_M]; /* Abar diag^-1 Abar^T and then its Cholesky factor */
+    double dx[SM_IPM_N], dy[SM_IPM_M], dzl[SM_IPM_N], dzu[SM_IPM_N]; /* combined direction */
+    double ax[SM_IPM_N], ay[SM_IPM_M], azl[SM_IPM_N], azu[SM_IPM_N]; /* affine (predictor) direction */
+    double comp_l[SM_IPM_N], comp_u[SM_IPM_N];                       /* right-hand sides of the complementarity rows */
+    double aty[SM_IPM_N], atdy[SM_IPM_N]; /* Abar^T y, updated with the steps; Abar^T dy of the last step */
     double tmp_n[SM_IPM_N], tmp_n2[SM_IPM_N];
     /* after a converged solve: its bound multipliers in caller units, per caller variable (warm_start 2) */
     int has_duals, prev_n;

@@ -68,7 +68,8 @@ void sm_kinematics(const sm_model* m, sm_data* d) {
                       in->q[SM_IN_ELEVATION] * 180.0 / SM_PI);
     }
     for (int k = 0; k < 3; k++)
-        girdle[SM_GIRDLE_SCAPULA_PROTRACTION + k] = jet_addc(girdle[SM_GIRDLE_SCAPULA_PROTRACTION + k], d->ribcage_correction[k]);
+        girdle[SM_GIRDLE_SCAPULA_PROTRACTION + k] =
+            jet_addc(girdle[SM_GIRDLE_SCAPULA_PROTRACTION + k], d->ribcage_correction[k]);
     for (int k = 0; k < SM_NGIRDLE; k++) d->girdle[k] = girdle[k].v;
     rotjet clavicle, scapula;
     chain(&clavicle, &thorax, 1, girdle[SM_GIRDLE_CLAVICLE_PROTRACTION]);

@@ -7,10 +7,19 @@
 #include "sm_internal.h"
 
 /* ---- variable tables ----------------------------------------------------------------------------------- */
-typedef struct { const char* name; int quantity; double min, max; const char* description; } input_info;
-typedef struct { const char* name; int quantity; const char* description; } output_info;
+typedef struct {
+    const char* name;
+    int quantity;
+    double min, max;
+    const char* description;
+} input_info;
+typedef struct {
+    const char* name;
+    int quantity;
+    const char* description;
+} output_info;
 #define SM_IN_ROW_(id, name, qty, lo, hi, desc) {name, qty, lo, hi, desc},
-#define SM_OUT_ROW_(id, name, qty, desc) {name, qty, desc},
+#define SM_OUT_ROW_(id, name, qty, desc)        {name, qty, desc},
 static const input_info INPUTS[SM_NIN] = {SM_INPUT_TABLE(SM_IN_ROW_)};
 static const output_info OUTPUTS[SM_NOUT] = {SM_OUTPUT_TABLE(SM_OUT_ROW_)};
 
@@ -36,12 +45,14 @@ typedef struct {
     const char* fmi_type;
     int base[4], integer;
 } quantity_info;
+// clang-format off
 #define SM_QUANTITY_ROW_(id, unit, table_unit, suffix, factor, fmi_type, kg, m, s, rad, integer) \
     {#id, unit, table_unit, suffix, factor, fmi_type, {kg, m, s, rad}, integer},
+// clang-format on
 static const quantity_info QUANTITIES[SM_NQUANTITY] = {SM_QUANTITY_TABLE(SM_QUANTITY_ROW_)};
 #undef SM_QUANTITY_ROW_
 #define SM_NAME_OF_3_(id, name, desc) name,
-#define SM_NAME_OF_2_(id, name) name,
+#define SM_NAME_OF_2_(id, name)       name,
 static const char* const GIRDLE_NAMES[SM_NGIRDLE] = {SM_GIRDLE_TABLE(SM_NAME_OF_3_)};
 static const char* const ARTICULATION_NAMES[SM_NARTICULATION] = {SM_ARTICULATION_TABLE(SM_NAME_OF_2_)};
 
@@ -69,9 +80,11 @@ typedef struct {
     const char *items, *description;
 } option_info;
 #define SM_OPTION_TYPE_double 0
-#define SM_OPTION_TYPE_int 1
+#define SM_OPTION_TYPE_int    1
+// clang-format off
 #define SM_OPTION_ROW_(id, member, type, qty, def, lo, hi, items, desc) \
     {#member, offsetof(sm_options, member), SM_OPTION_TYPE_##type, qty, def, lo, hi, items, desc},
+// clang-format on
 static const option_info OPTIONS[SM_NOPTION] = {SM_OPTION_TABLE(SM_OPTION_ROW_)};
 #undef SM_OPTION_ROW_
 
@@ -96,8 +109,10 @@ double sm_option_get(const sm_options* o, int i) {
 void sm_option_set(sm_options* o, int i, double v) {
     if (!is_option(i)) return;
     char* at = (char*)o + OPTIONS[i].offset;
-    if (OPTIONS[i].type == SM_OPTION_TYPE_double) *(double*)at = v;
-    else *(int*)at = OPTIONS[i].quantity == SM_QTY_FLAG ? v != 0.0 : (int)v;
+    if (OPTIONS[i].type == SM_OPTION_TYPE_double)
+        *(double*)at = v;
+    else
+        *(int*)at = OPTIONS[i].quantity == SM_QTY_FLAG ? v != 0.0 : (int)v;
 }
 
 void sm_default_options(sm_options* o) {
@@ -112,8 +127,11 @@ static void describe_items(const char* items, char* out, size_t n) {
     for (int value = 0; *items && used < n; value++) {
         const size_t len = strcspn(items, " ");
         const int more = items[len] != '\0';
-        const int w = snprintf(out + used, n - used, "%s%d (%.*s)", value == 0 ? "" : more ? ", " : " or ", value,
-                               (int)len, items);
+        const int w = snprintf(out + used, n - used, "%s%d (%.*s)",
+                               value == 0 ? ""
+                               : more     ? ", "
+                                          : " or ",
+                               value, (int)len, items);
         used += w > 0 ? (size_t)w : 0;
         items += len + more;
     }
@@ -121,7 +139,10 @@ static void describe_items(const char* items, char* out, size_t n) {
 
 sm_status sm_check_options(const sm_options* o, char* err, size_t n) {
     char scratch[8];
-    if (!err || n == 0) { err = scratch; n = sizeof scratch; }
+    if (!err || n == 0) {
+        err = scratch;
+        n = sizeof scratch;
+    }
     err[0] = '\0';
     for (int i = 0; i < SM_NOPTION; i++) {
         const option_info* x = &OPTIONS[i];
@@ -145,12 +166,18 @@ sm_status sm_check_options(const sm_options* o, char* err, size_t n) {
 
 sm_status sm_model_create(const sm_options* opt, sm_model** out, char* err, size_t errlen) {
     char scratch[8];
-    if (!err || errlen == 0) { err = scratch; errlen = sizeof scratch; }
+    if (!err || errlen == 0) {
+        err = scratch;
+        errlen = sizeof scratch;
+    }
     err[0] = '\0';
     *out = NULL;
     if (sm_check_options(opt, err, errlen) != SM_OK) return SM_ERROR;
     sm_model* m = calloc(1, sizeof *m);
-    if (!m) { snprintf(err, errlen, "out of memory"); return SM_ERROR; }
+    if (!m) {
+        snprintf(err, errlen, "out of memory");
+        return SM_ERROR;
+    }
     m->opt = *opt;
     sm_scale_subject(m);
     if (sm_scale_geometry(m, err, errlen) != SM_OK) {
@@ -191,7 +218,10 @@ void sm_report(sm_data* d, sm_status s, const char* fmt, ...) {
 /* Mirror image x -> -x: positions and forces flip x; moments (axial vectors) flip y and z; in the trunk
  * angles lateral bend and axial rotation change sign. The left arm is computed as the mirrored right arm. */
 static void mirror_force(double v[3]) { v[0] = -v[0]; }
-static void mirror_moment(double v[3]) { v[1] = -v[1]; v[2] = -v[2]; }
+static void mirror_moment(double v[3]) {
+    v[1] = -v[1];
+    v[2] = -v[2];
+}
 
 sm_status sm_check_input(const sm_model* m, sm_data* d, const sm_input* in) {
     const double* v = (const double*)in;
@@ -212,7 +242,8 @@ sm_status sm_check_input(const sm_model* m, sm_data* d, const sm_input* in) {
         return SM_ERROR;
     }
     if (in->girdle_measured != 0.0 && in->girdle_measured != 1.0) {
-        sm_report(d, SM_ERROR, "girdle_measured = %g: expected 0 (the shoulder rhythm) or 1 (measured)", in->girdle_measured);
+        sm_report(d, SM_ERROR, "girdle_measured = %g: expected 0 (the shoulder rhythm) or 1 (measured)",
+                  in->girdle_measured);
         return SM_ERROR;
     }
     for (int k = 0; in->girdle_measured == 1.0 && k < SM_NGIRDLE; k++) {
@@ -248,8 +279,15 @@ sm_status sm_check_input(const sm_model* m, sm_data* d, const sm_input* in) {
 static void put3(double* out, int at, const double v[3], int mirror_as_moment, int left) {
     double w[3];
     v3_copy(w, v);
-    if (left) { if (mirror_as_moment) mirror_moment(w); else mirror_force(w); }
-    out[at] = w[0]; out[at + 1] = w[1]; out[at + 2] = w[2];
+    if (left) {
+        if (mirror_as_moment)
+            mirror_moment(w);
+        else
+            mirror_force(w);
+    }
+    out[at] = w[0];
+    out[at + 1] = w[1];
+    out[at + 2] = w[2];
 }
 
 void sm_write_outputs(const sm_model* m, const sm_data* d, double* out) {
@@ -295,8 +333,8 @@ sm_status sm_step(const sm_model* m, sm_data* d, const sm_input* in, double* out
     return (sm_status)d->status;
 }
 
-sm_status sm_frame_problem(const sm_model* m, sm_data* d, const sm_input* in, int relax_capacity, double* A,
-                           double* b, double* cost, double* lo, double* hi) {
+sm_status sm_frame_problem(const sm_model* m, sm_data* d, const sm_input* in, int relax_capacity, double* A, double* b,
+                           double* cost, double* lo, double* hi) {
     if (prepare_frame(m, d, in) >= SM_DISCARD) return (sm_status)d->status;
     sm_assemble(m, d);
     if (relax_capacity) sm_relax_capacity(d);
@@ -328,16 +366,25 @@ sm_status sm_run(const sm_model* m, sm_data* d, int n, const sm_input* in, doubl
 }
 
 /* ---- geometry out ----------------------------------------------------------------------------------------- */
-typedef struct { const char* name; size_t offset; int type; int dim[3]; const char* description; } geometry_field;
+typedef struct {
+    const char* name;
+    size_t offset;
+    int type;
+    int dim[3];
+    const char* description;
+} geometry_field;
 #define SM_TYPE_double 0
-#define SM_TYPE_int 1
-#define SM_GEOMETRY_ROW_(type, name, d0, d1, d2, desc) {#name, offsetof(sm_geometry, name), SM_TYPE_##type, {d0, d1, d2}, desc},
+#define SM_TYPE_int    1
+#define SM_GEOMETRY_ROW_(type, name, d0, d1, d2, desc)                                                                 \
+    {#name, offsetof(sm_geometry, name), SM_TYPE_##type, {d0, d1, d2}, desc},
 static const geometry_field GEOMETRY_FIELDS[] = {SM_GEOMETRY_TABLE(SM_GEOMETRY_ROW_)};
 #undef SM_GEOMETRY_ROW_
 enum { NGEOMETRY_FIELD = sizeof GEOMETRY_FIELDS / sizeof GEOMETRY_FIELDS[0] };
 /* every sm_geometry field has the size of the sm_data field of the same name */
+// clang-format off
 #define SM_GEOMETRY_SIZE_CHECK_(type, name, d0, d1, d2, desc) \
     typedef char name##_has_the_size_of_its_sm_data_field[sizeof(((sm_data*)0)->name) == sizeof(((sm_geometry*)0)->name) ? 1 : -1];
+// clang-format on
 SM_GEOMETRY_TABLE(SM_GEOMETRY_SIZE_CHECK_)
 #undef SM_GEOMETRY_SIZE_CHECK_
 
@@ -354,9 +401,19 @@ const char* sm_geometry_field_description(int i) {
 size_t sm_geometry_size(void) { return sizeof(sm_geometry); }
 
 /* Left side: the data hold the mirrored right arm; mirror every point, direction and frame back. */
-static void mirror_points(double* v, int n) { for (int k = 0; k < n; k++) v[3 * k] = -v[3 * k]; }
-static void mirror_axial(double* v, int n) { for (int k = 0; k < n; k++) { v[3 * k + 1] = -v[3 * k + 1]; v[3 * k + 2] = -v[3 * k + 2]; } }
-static void mirror_frames(double* R, int n) { for (int k = 0; k < n; k++) for (int c = 0; c < 3; c++) R[9 * k + c] = -R[9 * k + c]; }
+static void mirror_points(double* v, int n) {
+    for (int k = 0; k < n; k++) v[3 * k] = -v[3 * k];
+}
+static void mirror_axial(double* v, int n) {
+    for (int k = 0; k < n; k++) {
+        v[3 * k + 1] = -v[3 * k + 1];
+        v[3 * k + 2] = -v[3 * k + 2];
+    }
+}
+static void mirror_frames(double* R, int n) {
+    for (int k = 0; k < n; k++)
+        for (int c = 0; c < 3; c++) R[9 * k + c] = -R[9 * k + c];
+}
 
 static void copy_geometry(const sm_model* m, const sm_data* d, sm_geometry* g) {
 #define SM_GEOMETRY_COPY_(type, name, d0, d1, d2, desc) memcpy(g->name, d->name, sizeof g->name);
@@ -367,8 +424,12 @@ static void copy_geometry(const sm_model* m, const sm_data* d, sm_geometry* g) {
     mirror_frames(g->glenoid_R, 1);
     mirror_points(g->body_p, SM_NBODY);
     mirror_axial(g->body_omega, SM_NBODY);
-    mirror_points(g->sc, 1); mirror_points(g->ac, 1); mirror_points(g->gh, 1);
-    mirror_points(g->elbow, 1); mirror_points(g->wrist, 1); mirror_points(g->glenoid_centre, 1);
+    mirror_points(g->sc, 1);
+    mirror_points(g->ac, 1);
+    mirror_points(g->gh, 1);
+    mirror_points(g->elbow, 1);
+    mirror_points(g->wrist, 1);
+    mirror_points(g->glenoid_centre, 1);
     mirror_axial(g->elbow_axis, 1); /* a rotation axis: moment_arm . elbow_axis keeps its sign (flexion) */
     mirror_points(g->muscle_point, SM_NMUSCLE * 2);
     mirror_points(g->muscle_dir, SM_NMUSCLE * 2);
@@ -392,8 +453,10 @@ sm_status sm_run_geometry(const sm_model* m, sm_data* d, int n, const sm_input* 
         const sm_status s = sm_step(m, d, &in[i], out ? out + (size_t)i * SM_NOUT : scratch);
         if (status) status[i] = s;
         if ((int)s > worst) worst = s;
-        if (s >= SM_DISCARD) memset(&geometry[i], 0, sizeof geometry[i]);
-        else copy_geometry(m, d, &geometry[i]);
+        if (s >= SM_DISCARD)
+            memset(&geometry[i], 0, sizeof geometry[i]);
+        else
+            copy_geometry(m, d, &geometry[i]);
     }
     return (sm_status)worst;
 }

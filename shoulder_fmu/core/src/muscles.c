@@ -71,15 +71,13 @@ static int wrap_over(const sm_model* m, sm_data* d, int strand, int j, const dou
     double c[3], axes[9];
     obstacle_pose(d, o, c, axes);
     switch (o->kind) {
-    case SM_OBSTACLE_SPHERE:
-        return sm_wrap_sphere(w, a, b, c, o->size[0], narc);
+    case SM_OBSTACLE_SPHERE: return sm_wrap_sphere(w, a, b, c, o->size[0], narc);
     case SM_OBSTACLE_CYLINDER: {
         double side[3];
         m3_tmulv(side, axes, s->side[j]);
         return sm_wrap_cylinder(w, a, b, c, &axes[6], o->size[0], 0.0, v3_dot(side, side) > 0 ? side : NULL, narc);
     }
-    default:
-        return sm_wrap_ellipsoid(w, a, b, c, axes, o->size, d->strand_warm[strand][j], narc);
+    default: return sm_wrap_ellipsoid(w, a, b, c, axes, o->size, d->strand_warm[strand][j], narc);
     }
 }
 
@@ -297,7 +295,8 @@ void sm_muscle_geometry(const sm_model* m, sm_data* d) {
         strand_path(m, d, k, angle, &pn, first ? d->muscle_path[i] : scratch, first ? &d->muscle_npath[i] : &npoly);
         d->muscle_length[i] += s->weight * pn.length;
         if (pn.wrapped > d->muscle_wrapped[i]) d->muscle_wrapped[i] = pn.wrapped;
-        for (int e = 0; e < SM_NEQBODY; e++) set_wrench(&pn, eq_set[e], eq_centre[e], s->weight, d->muscle_wrench[i][e]);
+        for (int e = 0; e < SM_NEQBODY; e++)
+            set_wrench(&pn, eq_set[e], eq_centre[e], s->weight, d->muscle_wrench[i][e]);
         for (int j = 0; j < SM_NARTICULATION; j++) {
             double w[6] = {0, 0, 0, 0, 0, 0};
             set_wrench(&pn, ~0u << (j + 1), joint_centre[j], s->weight, w);

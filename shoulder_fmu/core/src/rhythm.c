@@ -9,9 +9,9 @@
  * angles, each the least-norm Gauss-Newton step on the violated levels, until both are satisfied. */
 #include "sm_internal.h"
 
-#define RIBCAGE_MAX_STEPS 60
+#define RIBCAGE_MAX_STEPS  60
 #define RIBCAGE_STEP_LIMIT (SM_PI / 180.0)
-#define RIBCAGE_TOLERANCE 1e-9
+#define RIBCAGE_TOLERANCE  1e-9
 
 void sm_rhythm(const sm_model* m, jet plane, jet elevation, jet girdle[SM_NGIRDLE]) {
     const jet es = jet_mul(elevation, jet_sin(plane));

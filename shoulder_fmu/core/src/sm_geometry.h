@@ -12,32 +12,32 @@
 
 /* A wrap obstacle of a source model (sphere, cylinder along its z axis, ellipsoid) fixed to a segment. */
 typedef struct {
-    const char* name;    /* the source's wrap object */
-    int kind, body;      /* SM_OBSTACLE_*, SM_BODY_* */
-    double centre[3];    /* fractions of the body's reference length */
-    double axes[3][3];   /* rows: the obstacle's x, y, z axes in the body frame */
-    double size[3];      /* fractions: sphere radius; cylinder radius, half length; ellipsoid semi-axes */
+    const char* name;  /* the source's wrap object */
+    int kind, body;    /* SM_OBSTACLE_*, SM_BODY_* */
+    double centre[3];  /* fractions of the body's reference length */
+    double axes[3][3]; /* rows: the obstacle's x, y, z axes in the body frame */
+    double size[3];    /* fractions: sphere radius; cylinder radius, half length; ellipsoid semi-axes */
 } sm_obstacle_row;
 
 /* A strand: the path points of one source element (or of a composite of two sources' parts) and its wraps in
  * path order (sm_strand). A moving point's location is point + slope x the sm_moving_angle (rad). */
 typedef struct {
     int muscle;
-    double weight;                  /* share of the element's tension */
+    double weight; /* share of the element's tension */
     int npoint;
-    int body[SM_MAXPOINT];          /* SM_BODY_* */
-    double point[SM_MAXPOINT][3];   /* fractions of the body's reference length */
-    double slope[SM_MAXPOINT][3];   /* fractions per rad */
+    int body[SM_MAXPOINT];        /* SM_BODY_* */
+    double point[SM_MAXPOINT][3]; /* fractions of the body's reference length */
+    double slope[SM_MAXPOINT][3]; /* fractions per rad */
     int nwrap;
-    int obstacle[SM_MAXWRAP];       /* sm_obstacle_row index */
+    int obstacle[SM_MAXWRAP];                /* sm_obstacle_row index */
     int first[SM_MAXWRAP], last[SM_MAXWRAP]; /* segments it may wrap (k: point k -> k + 1) */
-    double side[SM_MAXWRAP][3];     /* cylinders: the side kept (obstacle frame), 0: either */
+    double side[SM_MAXWRAP][3];              /* cylinders: the side kept (obstacle frame), 0: either */
 } sm_strand_row;
 
 typedef struct {
     const char* name;
-    int body[2];         /* SM_BODY_* of the origin and insertion */
-    double pcsa;         /* m^2 */
+    int body[2]; /* SM_BODY_* of the origin and insertion */
+    double pcsa; /* m^2 */
 } sm_muscle_row;
 
 typedef struct {
@@ -51,13 +51,13 @@ typedef struct {
     double sc_in_thorax[3], ac_in_clavicle[3], ac_in_scapula[3], gh_in_scapula[3];
     double superior_angle[3], inferior_angle[3];
     double glenoid_centre[3];
-    double glenoid_axes[3][3];  /* rows: normal, superior, anterior (scapula frame) */
+    double glenoid_axes[3][3]; /* rows: normal, superior, anterior (scapula frame) */
     double ribcage_centre[3];
-    double ribcage_axes[3][3];  /* rows: the ellipsoid's axes (thorax frame) */
+    double ribcage_axes[3][3]; /* rows: the ellipsoid's axes (thorax frame) */
     double ribcage_radii[3];
     double contact_level[2][2]; /* superior, inferior angle: lowest and highest ribcage level */
     double rhythm[SM_NGIRDLE][4];
-    double moving_axes[2][3];   /* sm_moving_angle: the scapula's and the humerus's axis (their frames) */
+    double moving_axes[2][3]; /* sm_moving_angle: the scapula's and the humerus's axis (their frames) */
     double moving_rho, moving_phi;
     sm_ligament_row ligament[SM_NLIGAMENT];
     sm_muscle_row muscle[SM_NMUSCLE];

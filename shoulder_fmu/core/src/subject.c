@@ -11,9 +11,7 @@
 /* Segment mass as a fraction of body mass: Zatsiorsky's mean relative masses, as de Leva (1996, table 4) takes them
  * over; data/segment_params/data/zats-tables/zats-mean-{male,female}-bsp.csv rows 6, 5, 4 (arm, forearm, hand),
  * column 3 (% of body mass). */
-static const double MASS_FRACTION[2][SM_NSEG] = {
-    {0.02707, 0.01625, 0.00614},
-    {0.0255, 0.0138, 0.0056}};
+static const double MASS_FRACTION[2][SM_NSEG] = {{0.02707, 0.01625, 0.00614}, {0.0255, 0.0138, 0.0056}};
 
 /* Radii of gyration about the centre of mass as fractions of the joint-centre segment length below: de Leva (1996,
  * table 4); zats-mean-{male,female}-comgyr.csv rows 6-8 (upper arm, forearm, hand), columns 3-5 (%): sagittal
@@ -27,9 +25,8 @@ static const double GYRATION_RATIO[2][SM_NSEG][3] = {
  * SJC-EJC, forearm EJC-WJC) and wrist to third metacarpale (WJC-MET3, our grip centre), over the sample's
  * mean stature (male 1741 mm, female 1735 mm); data/segment_params/data/zats-tables/zats-mean-*-comgyr.csv,
  * rows 6-8, column 1 (mm). */
-static const double LENGTH_RATIO[2][SM_NSEG] = {
-    {281.7 / 1741.0, 268.9 / 1741.0, 86.2 / 1741.0},
-    {275.1 / 1735.0, 264.3 / 1735.0, 78.0 / 1735.0}};
+static const double LENGTH_RATIO[2][SM_NSEG] = {{281.7 / 1741.0, 268.9 / 1741.0, 86.2 / 1741.0},
+                                                {275.1 / 1735.0, 264.3 / 1735.0, 78.0 / 1735.0}};
 
 /* Centre of mass from the proximal end as a fraction of segment length, Clauser, McConville & Young (1969)
  * as the seed uses (2.3.1); data/segment_params/data/scaled-mass/clauser1969.csv, column COM. Clauser's ends:

@@ -124,7 +124,6 @@ int sm_wrap_cylinder(sm_wrap_path* w, const double a[3], const double b[3], cons
 
 /* ---- ellipsoid ------------------------------------------------------------------------------------------ */
 
-
 /* 5-point Gauss-Legendre nodes and weights on [-1, 1]. */
 static const double GL_X[5] = {-0.9061798459386640, -0.5384693101056831, 0.0, 0.5384693101056831, 0.9061798459386640};
 static const double GL_W[5] = {0.2369268850561891, 0.4786286704993665, 0.5688888888888889, 0.4786286704993665,
@@ -133,7 +132,9 @@ static const double GL_W[5] = {0.2369268850561891, 0.4786286704993665, 0.5688888
 /* The path from a (plane origin) to b = (chord, 0) around the left (+t) side of the section ellipse
  * z^T M z + 2 g.z + c0 = 0 of the plane: tangent points (plane coordinates), contact angles, total and arc length.
  * Returns 0 when the section is empty or an end is not outside it. */
-typedef struct { double z0[2], k, Li[3], phi0, dphi, t0[2], t1[2], arc, length; } section_path;
+typedef struct {
+    double z0[2], k, Li[3], phi0, dphi, t0[2], t1[2], arc, length;
+} section_path;
 
 static double section_speed(const double M[3], double det, double k, double phi) {
     const double s = sin(phi), c = cos(phi);
@@ -150,7 +151,9 @@ static int section_wrap(const double M[3], const double g[2], double c0, double 
     if (p->k <= 0) return 0;
     const double l11 = sqrt(M[0]), l21 = M[1] / l11, l22 = sqrt(M[2] - l21 * l21), sk = sqrt(p->k);
     /* L^-T = [[1/l11, -l21/(l11 l22)], [0, 1/l22]], scaled by sqrt(k) */
-    p->Li[0] = sk / l11; p->Li[1] = -sk * l21 / (l11 * l22); p->Li[2] = sk / l22;
+    p->Li[0] = sk / l11;
+    p->Li[1] = -sk * l21 / (l11 * l22);
+    p->Li[2] = sk / l22;
     double qa[2], qb[2];
     qa[0] = (l11 * -p->z0[0] + l21 * -p->z0[1]) / sk;
     qa[1] = (l22 * -p->z0[1]) / sk;
@@ -242,13 +245,17 @@ static int best_plane_start(const double al[3], const double u[3], const double 
     return 1;
 }
 
-int sm_ellipsoid_cut(const double a[3], const double b[3], const double c[3], const double axes[9], const double radii[3]) {
+int sm_ellipsoid_cut(const double a[3], const double b[3], const double c[3], const double axes[9],
+                     const double radii[3]) {
     double al[3], bl[3], t[3], an[3], dn[3];
     v3_sub(t, a, c);
     m3_mulv(al, axes, t);
     v3_sub(t, b, c);
     m3_mulv(bl, axes, t);
-    for (int k = 0; k < 3; k++) { an[k] = al[k] / radii[k]; dn[k] = (bl[k] - al[k]) / radii[k]; }
+    for (int k = 0; k < 3; k++) {
+        an[k] = al[k] / radii[k];
+        dn[k] = (bl[k] - al[k]) / radii[k];
+    }
     const double dd = v3_dot(dn, dn);
     double s = dd > 0 ? -v3_dot(an, dn) / dd : 0.0;
     s = s < 0 ? 0 : (s > 1 ? 1 : s);
@@ -258,17 +265,20 @@ int sm_ellipsoid_cut(const double a[3], const double b[3], const double c[3], co
 
 /* ---- geodesics over the ellipsoid (its frame; D = 1 / radius^2) ------------------------------------------
  * x'' = -(x'.D x' / |D x|^2) D x with |x'| = 1: RK4, each step turning the direction by about GEODESIC_STEP rad. */
-#define GEODESIC_STEP 0.1
-#define GEODESIC_MAXTURN (1.25 * SM_PI) /* a shortest path turns less than half round the ellipsoid */
-#define GEODESIC_MAXSTEP 64              /* > GEODESIC_MAXTURN / GEODESIC_STEP */
+#define GEODESIC_STEP       0.1
+#define GEODESIC_MAXTURN    (1.25 * SM_PI) /* a shortest path turns less than half round the ellipsoid */
+#define GEODESIC_MAXSTEP    64             /* > GEODESIC_MAXTURN / GEODESIC_STEP */
 #define GEODESIC_MAX_SECANT 24
-#define GEODESIC_TOLERANCE 1e-8  /* of the end mismatch (sine of an angle): moment arms to ~1e-9 m */
-#define GEODESIC_CONVERGED 1e-6  /* a mismatch above this after the secant steps: no solution from that start */
-#define WARM_DISTANCE 0.25       /* the ends may have moved this many smallest radii for a warm start */
+#define GEODESIC_TOLERANCE  1e-8 /* of the end mismatch (sine of an angle): moment arms to ~1e-9 m */
+#define GEODESIC_CONVERGED  1e-6 /* a mismatch above this after the secant steps: no solution from that start */
+#define WARM_DISTANCE       0.25 /* the ends may have moved this many smallest radii for a warm start */
 
 static void geodesic_rate(const double D[3], const double x[3], const double v[3], double dx[3], double dv[3]) {
     double g[3], Dv[3];
-    for (int k = 0; k < 3; k++) { g[k] = D[k] * x[k]; Dv[k] = D[k] * v[k]; }
+    for (int k = 0; k < 3; k++) {
+        g[k] = D[k] * x[k];
+        Dv[k] = D[k] * v[k];
+    }
     const double kappa = v3_dot(v, Dv) / v3_dot(g, g);
     v3_copy(dx, v);
     v3_scale(dv, g, -kappa);
@@ -277,11 +287,20 @@ static void geodesic_rate(const double D[3], const double x[3], const double v[3
 static void geodesic_step(const double D[3], double x[3], double v[3], double h) {
     double k1x[3], k1v[3], k2x[3], k2v[3], k3x[3], k3v[3], k4x[3], k4v[3], xt[3], vt[3];
     geodesic_rate(D, x, v, k1x, k1v);
-    for (int k = 0; k < 3; k++) { xt[k] = x[k] + 0.5 * h * k1x[k]; vt[k] = v[k] + 0.5 * h * k1v[k]; }
+    for (int k = 0; k < 3; k++) {
+        xt[k] = x[k] + 0.5 * h * k1x[k];
+        vt[k] = v[k] + 0.5 * h * k1v[k];
+    }
     geodesic_rate(D, xt, vt, k2x, k2v);
-    for (int k = 0; k < 3; k++) { xt[k] = x[k] + 0.5 * h * k2x[k]; vt[k] = v[k] + 0.5 * h * k2v[k]; }
+    for (int k = 0; k < 3; k++) {
+        xt[k] = x[k] + 0.5 * h * k2x[k];
+        vt[k] = v[k] + 0.5 * h * k2v[k];
+    }
     geodesic_rate(D, xt, vt, k3x, k3v);
-    for (int k = 0; k < 3; k++) { xt[k] = x[k] + h * k3x[k]; vt[k] = v[k] + h * k3v[k]; }
+    for (int k = 0; k < 3; k++) {
+        xt[k] = x[k] + h * k3x[k];
+        vt[k] = v[k] + h * k3v[k];
+    }
     geodesic_rate(D, xt, vt, k4x, k4v);
     for (int k = 0; k < 3; k++) {
         x[k] += h / 6.0 * (k1x[k] + 2 * k2x[k] + 2 * k3x[k] + k4x[k]);
@@ -291,7 +310,9 @@ static void geodesic_step(const double D[3], double x[3], double v[3], double h)
 
 /* The start's silhouette: the points of the ellipsoid where lines from a touch it, a circle on the unit sphere
  * of the scaled frame y = x / r (centre a_n / |a_n|^2, radius rho, in the plane normal to a_n = a / r). */
-typedef struct { double centre[3], rho, e1[3], e2[3]; } silhouette;
+typedef struct {
+    double centre[3], rho, e1[3], e2[3];
+} silhouette;
 
 static void silhouette_point(const silhouette* c, const double r[3], double alpha, double x[3]) {
     const double cs = cos(alpha), sn = sin(alpha);
@@ -301,7 +322,10 @@ static void silhouette_point(const silhouette* c, const double r[3], double alph
 /* A geodesic launched from the silhouette point at alpha along the line from a, run until it reaches the
  * silhouette of b (b.D x = 1, where the line to b touches): its end, arc length, the sine of the angle between its
  * direction there and the line to b (0 on the shortest path), and (when pts) the points it passed. */
-typedef struct { double t0[3], t1[3], arc, mismatch; int npts; } geodesic;
+typedef struct {
+    double t0[3], t1[3], arc, mismatch;
+    int npts;
+} geodesic;
 
 static int shoot(const double al[3], const double bl[3], const double r[3], const double D[3], const silhouette* sil,
                  double alpha, double (*pts)[3], geodesic* g) {
@@ -323,7 +347,10 @@ static int shoot(const double al[3], const double bl[3], const double r[3], cons
         v3_copy(v0, v);
         /* the step: a fixed turn of the path's direction, GEODESIC_STEP rad, at the surface's curvature along it */
         double Dx[3], Dv[3];
-        for (int k = 0; k < 3; k++) { Dx[k] = D[k] * x[k]; Dv[k] = D[k] * v[k]; }
+        for (int k = 0; k < 3; k++) {
+            Dx[k] = D[k] * x[k];
+            Dv[k] = D[k] * v[k];
+        }
         h = GEODESIC_STEP * v3_norm(Dx) / v3_dot(v, Dv);
         arc += h;
         geodesic_step(D, x, v, h);
@@ -335,9 +362,10 @@ static int shoot(const double al[3], const double bl[3], const double r[3], cons
             tau = level / (level - next);
             for (int it = 0; it < 4; it++) {
                 const double t2 = tau * tau, t3 = t2 * tau;
-                const double f = (2 * t3 - 3 * t2 + 1) * c0 + (t3 - 2 * t2 + tau) * c1 + (-2 * t3 + 3 * t2) * c2 +
-                                 (t3 - t2) * c3;
-                const double df = (6 * t2 - 6 * tau) * (c0 - c2) + (3 * t2 - 4 * tau + 1) * c1 + (3 * t2 - 2 * tau) * c3;
+                const double f =
+                    (2 * t3 - 3 * t2 + 1) * c0 + (t3 - 2 * t2 + tau) * c1 + (-2 * t3 + 3 * t2) * c2 + (t3 - t2) * c3;
+                const double df =
+                    (6 * t2 - 6 * tau) * (c0 - c2) + (3 * t2 - 4 * tau + 1) * c1 + (3 * t2 - 2 * tau) * c3;
                 if (df == 0.0) break;
                 tau -= f / df;
                 tau = tau < 0 ? 0 : (tau > 1 ? 1 : tau);
@@ -453,7 +481,11 @@ static int geodesic_from(const double al[3], const double bl[3], const double r[
     silhouette sil;
     const double na2 = v3_dot(an, an), na = sqrt(na2);
     double axis[3], y0[3];
-    for (int k = 0; k < 3; k++) { sil.centre[k] = an[k] / na2; axis[k] = an[k] / na; y0[k] = start[k] / r[k] - sil.centre[k]; }
+    for (int k = 0; k < 3; k++) {
+        sil.centre[k] = an[k] / na2;
+        axis[k] = an[k] / na;
+        y0[k] = start[k] / r[k] - sil.centre[k];
+    }
     sil.rho = sqrt(1.0 - 1.0 / na2);
     v3_addscaled(y0, axis, -v3_dot(y0, axis));
     if (v3_normalize(sil.e1, y0) < 1e-12) normal_to(sil.e1, axis);
@@ -489,7 +521,10 @@ int sm_wrap_ellipsoid(sm_wrap_path* w, const double a[3], const double b[3], con
     v3_sub(t, bl, al);
     const double chord = v3_normalize(u, t);
     if (chord <= 0) return 0;
-    for (int k = 0; k < 3; k++) { an[k] = al[k] / r[k]; dn[k] = t[k] / r[k]; }
+    for (int k = 0; k < 3; k++) {
+        an[k] = al[k] / r[k];
+        dn[k] = t[k] / r[k];
+    }
     const double dd = v3_dot(dn, dn);
     double s = dd > 0 ? -v3_dot(an, dn) / dd : 0.0;
     s = s < 0 ? 0 : (s > 1 ? 1 : s);
@@ -502,8 +537,8 @@ int sm_wrap_ellipsoid(sm_wrap_path* w, const double a[3], const double b[3], con
     v3_sub(moved_a, al, warm + 3);
     v3_sub(moved_b, bl, warm + 6);
     const double rmin = r[0] < r[1] ? (r[0] < r[2] ? r[0] : r[2]) : (r[1] < r[2] ? r[1] : r[2]);
-    int use_warm = v3_dot(warm, warm) > 0.5 && v3_norm(moved_a) < WARM_DISTANCE * rmin &&
-                   v3_norm(moved_b) < WARM_DISTANCE * rmin;
+    int use_warm =
+        v3_dot(warm, warm) > 0.5 && v3_norm(moved_a) < WARM_DISTANCE * rmin && v3_norm(moved_b) < WARM_DISTANCE * rmin;
     geodesic g1;
     double pts[GEODESIC_MAXSTEP][3];
     for (;; use_warm = 0) {
