@@ -34,8 +34,19 @@ def c_solver(problem: solvers.Problem, warm_start: int, previous: solvers.Proble
     solve = _native.sm_ipm_solve
 
     def call(q: solvers.Problem):
-        return solve(work.ctypes.data_as(ctypes.c_void_p), ctypes.byref(settings), n, m, p(q.A), p(q.b), p(q.w),
-                     p(q.lo), p(q.hi), p(x), ctypes.byref(info))
+        return solve(
+            work.ctypes.data_as(ctypes.c_void_p),
+            ctypes.byref(settings),
+            n,
+            m,
+            p(q.A),
+            p(q.b),
+            p(q.w),
+            p(q.lo),
+            p(q.hi),
+            p(x),
+            ctypes.byref(info),
+        )
 
     if warm_start == 2:
         call(previous)
@@ -71,7 +82,9 @@ def measure(n_problems: int = 40, repeats: int = 30) -> dict[str, tuple[float, f
     rng = np.random.default_rng(2024)
     problems, nearby = [], []
     for _ in range(n_problems):
-        problem = solvers.random_shoulder_problem(rng, activity=rng.uniform(0.05, 0.8), stability=rng.choice([0.4, 1.0]))
+        problem = solvers.random_shoulder_problem(
+            rng, activity=rng.uniform(0.05, 0.8), stability=rng.choice([0.4, 1.0])
+        )
         previous = solvers.solve(problem).x
         # the next frame: lines of action and loads moved by 1 %, warm-started from this frame's solution
         A = problem.A * (1 + 0.01 * rng.normal(size=problem.A.shape))
@@ -80,12 +93,18 @@ def measure(n_problems: int = 40, repeats: int = 30) -> dict[str, tuple[float, f
         nearby.append(dataclasses.replace(problem, A=A, b=b, x0=previous))
 
     rows = {}  # name -> (median seconds per solve, median iterations)
-    for label, mode in (("native C, cold", 0), ("native C, warm from previous x", 1),
-                        ("native C, warm from previous x, z", 2)):
+    for label, mode in (
+        ("native C, cold", 0),
+        ("native C, warm from previous x", 1),
+        ("native C, warm from previous x, z", 2),
+    ):
         results = [median_c(c_solver(q, mode, p), repeats) for p, q in zip(problems, nearby)]
         rows[label] = (statistics.median(t for t, _ in results), statistics.median(i for _, i in results))
-    for backend, label, count in (("native", "native via solvers.solve", repeats), ("osqp", "osqp (SQP)", 1),
-                                  ("cvxpy", "cvxpy + Clarabel", 1)):
+    for backend, label, count in (
+        ("native", "native via solvers.solve", repeats),
+        ("osqp", "osqp (SQP)", 1),
+        ("cvxpy", "cvxpy + Clarabel", 1),
+    ):
         cold = [dataclasses.replace(p, x0=None) for p in nearby]
         times = [median_time(lambda p=p, backend=backend: solvers.solve(p, backend), count) for p in cold]
         rows[label] = (statistics.median(times), statistics.median(solvers.solve(p, backend).iterations for p in cold))

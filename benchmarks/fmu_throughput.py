@@ -43,9 +43,17 @@ def reach(frames: int) -> pd.DataFrame:
     t = np.arange(frames) / 100.0
     s = 1.0 - np.abs(t % 2.0 - 1.0)  # 0 -> 1 -> 0 every 2 s
     blend = 10 * s**3 - 15 * s**4 + 6 * s**5
-    return validate_task(pd.DataFrame({"time_s": t, "shoulder_plane_of_elevation_deg": 90.0,
-                                       "shoulder_elevation_deg": 5 + 85 * blend, "elbow_flexion_deg": 90 - 80 * blend,
-                                       "hand_force_z_N": -20.0}))
+    return validate_task(
+        pd.DataFrame(
+            {
+                "time_s": t,
+                "shoulder_plane_of_elevation_deg": 90.0,
+                "shoulder_elevation_deg": 5 + 85 * blend,
+                "elbow_flexion_deg": 90 - 80 * blend,
+                "hand_force_z_N": -20.0,
+            }
+        )
+    )
 
 
 def fmpy_seconds_per_frame(fmu_dir: pathlib.Path, task: pd.DataFrame) -> float:
@@ -94,13 +102,38 @@ def wine_host_us(fmu_dir: pathlib.Path, task_csv: pathlib.Path, repeats: int, sc
     if wine is None:
         return None
     exe = scratch / "fmu_host.exe"
-    subprocess.run([sys.executable, "-m", "ziglang", "cc", "-target", "x86_64-windows-gnu", "-std=c99", "-O2",
-                    f"-I{fmi2_headers_dir()}", str(ROOT / "tests" / "c" / "fmu_host.c"), "-o", str(exe)], check=True,
-                   cwd=scratch)  # outside the checkout, as in tests/test_fmu.py (zig's cache keys)
-    env = {**os.environ, "WINEPREFIX": str(scratch / "wine"), "WINEDEBUG": "-all", "WINEDLLOVERRIDES": "mscoree,mshtml="}
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "ziglang",
+            "cc",
+            "-target",
+            "x86_64-windows-gnu",
+            "-std=c99",
+            "-O2",
+            f"-I{fmi2_headers_dir()}",
+            str(ROOT / "tests" / "c" / "fmu_host.c"),
+            "-o",
+            str(exe),
+        ],
+        check=True,
+        cwd=scratch,
+    )  # outside the checkout, as in tests/test_fmu.py (zig's cache keys)
+    env = {
+        **os.environ,
+        "WINEPREFIX": str(scratch / "wine"),
+        "WINEDEBUG": "-all",
+        "WINEDLLOVERRIDES": "mscoree,mshtml=",
+    }
     env.pop("DISPLAY", None)
-    run = subprocess.run([wine, str(exe), str(fmu_dir), str(task_csv), "--repeat", str(repeats)], capture_output=True,
-                         text=True, check=True, env=env).stdout
+    run = subprocess.run(
+        [wine, str(exe), str(fmu_dir), str(task_csv), "--repeat", str(repeats)],
+        capture_output=True,
+        text=True,
+        check=True,
+        env=env,
+    ).stdout
     return float(re.search(r"median ([0-9.]+) us", run).group(1))
 
 
@@ -112,11 +145,27 @@ def measure(frames: int = 200, repeats: int = 15) -> dict[str, float | None]:
         scratch = pathlib.Path(scratch)
         fmu_dir = pathlib.Path(extract(str(build_fmu(scratch / "ShoulderModel.fmu")), unzipdir=str(scratch / "fmu")))
         host = scratch / "fmu_host"
-        subprocess.run(["cc", "-std=c99", "-O2", f"-I{fmi2_headers_dir()}", str(ROOT / "tests" / "c" / "fmu_host.c"),
-                        "-o", str(host), "-ldl", "-lm"], check=True)
+        subprocess.run(
+            [
+                "cc",
+                "-std=c99",
+                "-O2",
+                f"-I{fmi2_headers_dir()}",
+                str(ROOT / "tests" / "c" / "fmu_host.c"),
+                "-o",
+                str(host),
+                "-ldl",
+                "-lm",
+            ],
+            check=True,
+        )
         task.to_csv(scratch / "task.csv", index=False, float_format="%.17g")
-        host_run = subprocess.run([str(host), str(fmu_dir), str(scratch / "task.csv"), "--repeat", str(repeats)],
-                                  capture_output=True, text=True, check=True).stdout
+        host_run = subprocess.run(
+            [str(host), str(fmu_dir), str(scratch / "task.csv"), "--repeat", str(repeats)],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
         host_us = float(re.search(r"median ([0-9.]+) us", host_run).group(1))
         wine_us = wine_host_us(fmu_dir, scratch / "task.csv", repeats, scratch)
         fmpy_us = 1e6 * statistics.median(fmpy_seconds_per_frame(fmu_dir, task) for _ in range(repeats))
@@ -132,14 +181,22 @@ def main() -> None:
     m = measure(args.frames, args.repeats)
     host_us, fmpy_us, api_us = m["host"], m["fmpy"], m["api"]
     print(f"{args.frames}-frame reach, {len(OUTPUT_NAMES)} outputs, median of {args.repeats} runs, per frame:")
-    print(f"  C host (dlopen, set inputs + fmi2DoStep + get outputs): {host_us:9.2f} us  ({1e6 / host_us:9.0f} frames/s)")
+    print(
+        f"  C host (dlopen, set inputs + fmi2DoStep + get outputs): {host_us:9.2f} us  ({1e6 / host_us:9.0f} frames/s)"
+    )
     if m["wine"] is None:
         print("  Windows C host on the win64 binary: not measured (Wine is not installed; Debian: wine64)")
     else:
-        print(f"  Windows C host on the win64 binary, under Wine:         {m['wine']:9.2f} us  "
-              f"({1e6 / m['wine']:9.0f} frames/s)  = {m['wine'] / host_us:.2f} x the linux64 binary")
-    print(f"  fmpy (ctypes, the same calls):                           {fmpy_us:9.2f} us  ({1e6 / fmpy_us:9.0f} frames/s)")
-    print(f"  Python API batch (sm_run, one call for the task):        {api_us:9.2f} us  ({1e6 / api_us:9.0f} frames/s)")
+        print(
+            f"  Windows C host on the win64 binary, under Wine:         {m['wine']:9.2f} us  "
+            f"({1e6 / m['wine']:9.0f} frames/s)  = {m['wine'] / host_us:.2f} x the linux64 binary"
+        )
+    print(
+        f"  fmpy (ctypes, the same calls):                           {fmpy_us:9.2f} us  ({1e6 / fmpy_us:9.0f} frames/s)"
+    )
+    print(
+        f"  Python API batch (sm_run, one call for the task):        {api_us:9.2f} us  ({1e6 / api_us:9.0f} frames/s)"
+    )
     print(f"  ratios: fmpy / C host = {fmpy_us / host_us:.1f}, C host / Python API batch = {host_us / api_us:.2f}")
 
 

@@ -51,12 +51,21 @@ def main() -> None:
     x = postures(args.frames)
     subject = Subject.percentile("50M")
     static, dynamic = ShoulderModel(subject, Options(dynamics=False)), ShoulderModel(subject, Options(dynamics=True))
-    rates = median_rates({"sm_run, static": lambda: static.run(x), "sm_run, dynamic": lambda: dynamic.run(x),
-                          "sm_run_geometry, dynamic": lambda: dynamic.run_geometry(x)}, args.frames, args.repeats)
+    rates = median_rates(
+        {
+            "sm_run, static": lambda: static.run(x),
+            "sm_run, dynamic": lambda: dynamic.run(x),
+            "sm_run_geometry, dynamic": lambda: dynamic.run_geometry(x),
+        },
+        args.frames,
+        args.repeats,
+    )
     reference = rates["sm_run, dynamic"]
     print(f"{args.frames} random postures, median of {args.repeats} runs, one core")
     for name, rate in rates.items():
-        print(f"  {name:26s} {rate:10.0f} frames/s   {1e6 / rate:6.1f} us/frame   x{rate / reference:.2f} of sm_run dynamic")
+        print(
+            f"  {name:26s} {rate:10.0f} frames/s   {1e6 / rate:6.1f} us/frame   x{rate / reference:.2f} of sm_run dynamic"
+        )
 
 
 if __name__ == "__main__":

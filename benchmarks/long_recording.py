@@ -42,20 +42,22 @@ def shift_motion(first: int, count: int, rate_hz: float = RATE_HZ, seed: int = 1
 
     minute = np.floor(t / 60.0)
     load = 10.0 + 40.0 * (0.5 + 0.5 * np.sin(1.7 * minute))  # 10-50 N, a new one every minute
-    return pd.DataFrame({
-        "time_s": t,
-        "trunk_flexion_deg": 15 + 10 * wave(60) + noise[:, 0],
-        "trunk_lateral_bend_deg": 5 * wave(45) + noise[:, 1],
-        "trunk_axial_rotation_deg": 10 * wave(30) + noise[:, 2],
-        "shoulder_plane_of_elevation_deg": 60 + 30 * wave(11) + noise[:, 3],
-        "shoulder_elevation_deg": 55 + 35 * wave(4) + 8 * wave(37) + noise[:, 4],
-        "shoulder_axial_rotation_deg": 20 * wave(7) + noise[:, 5],
-        "elbow_flexion_deg": 65 + 40 * wave(4, 1.0) + noise[:, 6],
-        "forearm_pronation_deg": 30 * wave(9) + noise[:, 7],
-        "wrist_flexion_deg": 15 * wave(5) + noise[:, 8],
-        "wrist_deviation_deg": 5 * wave(13) + noise[:, 9],
-        "hand_force_z_N": -load,
-    })
+    return pd.DataFrame(
+        {
+            "time_s": t,
+            "trunk_flexion_deg": 15 + 10 * wave(60) + noise[:, 0],
+            "trunk_lateral_bend_deg": 5 * wave(45) + noise[:, 1],
+            "trunk_axial_rotation_deg": 10 * wave(30) + noise[:, 2],
+            "shoulder_plane_of_elevation_deg": 60 + 30 * wave(11) + noise[:, 3],
+            "shoulder_elevation_deg": 55 + 35 * wave(4) + 8 * wave(37) + noise[:, 4],
+            "shoulder_axial_rotation_deg": 20 * wave(7) + noise[:, 5],
+            "elbow_flexion_deg": 65 + 40 * wave(4, 1.0) + noise[:, 6],
+            "forearm_pronation_deg": 30 * wave(9) + noise[:, 7],
+            "wrist_flexion_deg": 15 * wave(5) + noise[:, 8],
+            "wrist_deviation_deg": 5 * wave(13) + noise[:, 9],
+            "hand_force_z_N": -load,
+        }
+    )
 
 
 def write_shift(path: pathlib.Path, frames: int) -> None:
@@ -67,9 +69,11 @@ def write_shift(path: pathlib.Path, frames: int) -> None:
     tmp.replace(path)
 
 
-WHOLE = ("import sys; from shoulder_fmu.analysis import analyze; from shoulder_fmu.formats import read_task_any; "
-         "from shoulder_fmu.subject import Subject; "
-         "analyze(read_task_any(sys.argv[1]).task, Subject.percentile('50M')).to_parquet(sys.argv[3], index=False)")
+WHOLE = (
+    "import sys; from shoulder_fmu.analysis import analyze; from shoulder_fmu.formats import read_task_any; "
+    "from shoulder_fmu.subject import Subject; "
+    "analyze(read_task_any(sys.argv[1]).task, Subject.percentile('50M')).to_parquet(sys.argv[3], index=False)"
+)
 
 
 def measure(command: list[str], task: pathlib.Path, result: pathlib.Path) -> tuple[float, float, float]:
@@ -88,19 +92,38 @@ def measure(command: list[str], task: pathlib.Path, result: pathlib.Path) -> tup
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--hours", type=float, nargs="+", default=[1.0, 8.0], help="recording lengths (default 1 8)")
-    parser.add_argument("--cli", action="append", metavar="LABEL=PATH",
-                        help="a shoulder-fmu executable to measure (repeatable; default this checkout's .venv)")
-    parser.add_argument("--before", action="append", default=[], metavar="LABEL=PATH",
-                        help="a shoulder-fmu executable measured only at the --before-hours lengths")
-    parser.add_argument("--whole", action="append", default=[], metavar="LABEL=PYTHON",
-                        help="the whole-recording path of this Python's shoulder_fmu, at the --before-hours lengths")
+    parser.add_argument(
+        "--cli",
+        action="append",
+        metavar="LABEL=PATH",
+        help="a shoulder-fmu executable to measure (repeatable; default this checkout's .venv)",
+    )
+    parser.add_argument(
+        "--before",
+        action="append",
+        default=[],
+        metavar="LABEL=PATH",
+        help="a shoulder-fmu executable measured only at the --before-hours lengths",
+    )
+    parser.add_argument(
+        "--whole",
+        action="append",
+        default=[],
+        metavar="LABEL=PYTHON",
+        help="the whole-recording path of this Python's shoulder_fmu, at the --before-hours lengths",
+    )
     parser.add_argument("--before-hours", type=float, nargs="+", default=[1.0], help="(default 1)")
-    parser.add_argument("--folder", type=pathlib.Path, help="where the tasks and results go (default: a temporary "
-                        "folder; tasks already there are reused)")
+    parser.add_argument(
+        "--folder",
+        type=pathlib.Path,
+        help="where the tasks and results go (default: a temporary folder; tasks already there are reused)",
+    )
     parser.add_argument("--output-suffix", default=".parquet", help="result format (default .parquet)")
     args = parser.parse_args()
     here = pathlib.Path(__file__).resolve().parent.parent
-    clis = [c.split("=", 1) for c in args.cli] if args.cli else [["this checkout", str(here / ".venv/bin/shoulder-fmu")]]
+    clis = (
+        [c.split("=", 1) for c in args.cli] if args.cli else [["this checkout", str(here / ".venv/bin/shoulder-fmu")]]
+    )
     clis = [(label, [cli, "analyze"]) for label, cli in clis]
     folder = args.folder or pathlib.Path(tempfile.mkdtemp(prefix="long_recording_"))
     folder.mkdir(parents=True, exist_ok=True)
@@ -120,14 +143,19 @@ def main() -> None:
             seconds, cpu, peak = measure(command, task, result)
             result.unlink()
             rows.append((hours, label, frames, seconds, cpu, peak))
-            print(f"{hours:g} h ({frames:,} frames), {label}: {seconds:.1f} s ({cpu:.1f} s CPU), {seconds / hours:.1f} s "
-                  f"per hour, {frames / seconds:,.0f} frames/s, peak memory {peak:,.0f} MiB", flush=True)
+            print(
+                f"{hours:g} h ({frames:,} frames), {label}: {seconds:.1f} s ({cpu:.1f} s CPU), {seconds / hours:.1f} s "
+                f"per hour, {frames / seconds:,.0f} frames/s, peak memory {peak:,.0f} MiB",
+                flush=True,
+            )
     print(f"load average at the end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     print("\n| recording | shoulder-fmu | wall time | CPU time | wall per hour of recording | frames/s | peak memory |")
     print("|---|---|---|---|---|---|---|")
     for hours, label, frames, seconds, cpu, peak in rows:
-        print(f"| {hours:g} h, {frames:,} frames | {label} | {seconds:.1f} s | {cpu:.1f} s | {seconds / hours:.1f} s | "
-              f"{frames / seconds:,.0f} | {peak:,.0f} MiB |")
+        print(
+            f"| {hours:g} h, {frames:,} frames | {label} | {seconds:.1f} s | {cpu:.1f} s | {seconds / hours:.1f} s | "
+            f"{frames / seconds:,.0f} | {peak:,.0f} MiB |"
+        )
 
 
 if __name__ == "__main__":

@@ -26,19 +26,51 @@ CORE = ROOT / "shoulder_fmu" / "core"
 def build(flags: str, folder: pathlib.Path) -> pathlib.Path:
     exe = folder / "profile_frames"
     sources = sorted(str(p) for p in (CORE / "src").glob("*.c"))
-    subprocess.run(["cc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-g", *flags.split(),
-                    f"-I{CORE / 'include'}", f"-I{CORE / 'src'}", *sources, str(ROOT / "benchmarks" / "profile_frames.c"),
-                    "-o", str(exe), "-lm"], check=True)
+    subprocess.run(
+        [
+            "cc",
+            "-std=c99",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-pedantic",
+            "-g",
+            *flags.split(),
+            f"-I{CORE / 'include'}",
+            f"-I{CORE / 'src'}",
+            *sources,
+            str(ROOT / "benchmarks" / "profile_frames.c"),
+            "-o",
+            str(exe),
+            "-lm",
+        ],
+        check=True,
+    )
     return exe
 
 
 def profile(exe: pathlib.Path, frames: int, motion: str, folder: pathlib.Path) -> tuple[int, list[tuple[int, str]]]:
     """(instructions in sm_run, [(inclusive instructions, function)])."""
     out = folder / "callgrind.out"
-    subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", "--toggle-collect=sm_run",
-                    str(exe), str(frames), motion], check=True, capture_output=True)
-    text = subprocess.run(["callgrind_annotate", "--inclusive=yes", "--threshold=100", str(out)], check=True,
-                          capture_output=True, text=True).stdout
+    subprocess.run(
+        [
+            "valgrind",
+            "--tool=callgrind",
+            f"--callgrind-out-file={out}",
+            "--toggle-collect=sm_run",
+            str(exe),
+            str(frames),
+            motion,
+        ],
+        check=True,
+        capture_output=True,
+    )
+    text = subprocess.run(
+        ["callgrind_annotate", "--inclusive=yes", "--threshold=100", str(out)],
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
     total = int(re.search(r"([\d,]+) \(100\.0+%\)\s+PROGRAM TOTALS", text).group(1).replace(",", ""))
     rows = []
     for line in text.splitlines():
@@ -51,8 +83,12 @@ def profile(exe: pathlib.Path, frames: int, motion: str, folder: pathlib.Path) -
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--frames", type=int, default=400)
-    parser.add_argument("--motion", choices=("random", "reach"), default="random",
-                        help="random postures, or the reach of fmu_throughput.py (100 frames moving, then held)")
+    parser.add_argument(
+        "--motion",
+        choices=("random", "reach"),
+        default="random",
+        help="random postures, or the reach of fmu_throughput.py (100 frames moving, then held)",
+    )
     parser.add_argument("--flags", default="-O3 -fno-semantic-interposition", help="optimisation flags of the build")
     parser.add_argument("--top", type=int, default=16, help="functions to list")
     args = parser.parse_args()
@@ -64,8 +100,7 @@ def main() -> None:
         total, rows = profile(build(args.flags, folder), args.frames, args.motion, folder)
     per_frame = total / args.frames
     what = "random static postures" if args.motion == "random" else "frames of a static reach"
-    print(f"{args.frames} {what} through sm_run, built with {args.flags}: "
-          f"{per_frame:,.0f} instructions per frame")
+    print(f"{args.frames} {what} through sm_run, built with {args.flags}: {per_frame:,.0f} instructions per frame")
     print(f"{'instructions/frame':>18s} {'share':>6s}  function (inclusive)")
     seen = set()
     for count, name in sorted(rows, reverse=True):

@@ -27,8 +27,15 @@ from shoulder_fmu import render
 def reach(frames: int) -> pd.DataFrame:
     t = np.arange(frames) / 20.0
     s = np.linspace(0.0, 1.0, frames)
-    return pd.DataFrame({"time_s": t, "shoulder_plane_of_elevation_deg": 70.0, "shoulder_elevation_deg": 10 + 80 * s,
-                         "elbow_flexion_deg": 90 - 70 * s, "hand_force_z_N": -40.0})
+    return pd.DataFrame(
+        {
+            "time_s": t,
+            "shoulder_plane_of_elevation_deg": 70.0,
+            "shoulder_elevation_deg": 10 + 80 * s,
+            "elbow_flexion_deg": 90 - 70 * s,
+            "hand_force_z_N": -40.0,
+        }
+    )
 
 
 def median_ms(function, items) -> float:
@@ -54,7 +61,9 @@ def main() -> None:
     states = render.frame_states(task, subject)
     states_ms = 1e3 * (time.perf_counter() - start) / len(task)
     rng = np.random.default_rng(0)
-    states = [dataclasses.replace(s, activation=rng.uniform(0, 1, 38), gh_force=-400 * s.glenoid_R[:, 0]) for s in states]
+    states = [
+        dataclasses.replace(s, activation=rng.uniform(0, 1, 38), gh_force=-400 * s.glenoid_R[:, 0]) for s in states
+    ]
 
     start = time.perf_counter()
     renderer = render.Renderer(render.frame_states(task.iloc[:1], subject).fit_frame)
@@ -68,10 +77,16 @@ def main() -> None:
     views_ms = median_ms(lambda s: renderer.figure(s, ("front", "side", "top"), size), frames)
     renderer.close()
 
-    print(f"platform {os.environ.get('PYOPENGL_PLATFORM')}, {args.frames} frames, {size[0]}x{size[1]} pixels, "
-          f"median per frame (ms):")
-    rows = [("frame states (geometry, per frame)", states_ms), ("meshes built per frame", mesh_ms),
-            ("one view", view_ms), ("three views + legend", views_ms)]
+    print(
+        f"platform {os.environ.get('PYOPENGL_PLATFORM')}, {args.frames} frames, {size[0]}x{size[1]} pixels, "
+        f"median per frame (ms):"
+    )
+    rows = [
+        ("frame states (geometry, per frame)", states_ms),
+        ("meshes built per frame", mesh_ms),
+        ("one view", view_ms),
+        ("three views + legend", views_ms),
+    ]
     for name, ms in rows:
         print(f"  {name:38s} {ms:8.1f}   {ms / 1000:5.2f} of the 1 s budget")
     print(f"  {'one-time set-up (read and fit bones)':38s} {setup_ms:8.1f}")

@@ -111,8 +111,17 @@ def _batch_cli(tasks, subjects, folder: pathlib.Path, workers: int) -> list[str]
     for task in tasks:
         task.table.to_csv(folder / f"{task.id}.csv", index=False)
     cli = pathlib.Path(sys.executable).with_name("shoulder-fmu")
-    return [str(cli), "batch", str(folder), "--subject", ",".join(s.id for s in subjects), "-j", str(workers),
-            "--no-progress", "-o"]
+    return [
+        str(cli),
+        "batch",
+        str(folder),
+        "--subject",
+        ",".join(s.id for s in subjects),
+        "-j",
+        str(workers),
+        "--no-progress",
+        "-o",
+    ]
 
 
 def batch_throughput(n_tasks: int, frames: int, repeats: int) -> tuple[dict[str, float], int, int, dict[str, float]]:
@@ -144,9 +153,17 @@ def batch_throughput(n_tasks: int, frames: int, repeats: int) -> tuple[dict[str,
     with tempfile.TemporaryDirectory() as scratch:
         cli = _batch_cli(tasks, subjects, pathlib.Path(scratch) / "tasks", cores)
         start = time.perf_counter()
-        with distributed.LocalCluster(n_workers=cores, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                      dashboard_address=None, silence_logs=40) as cluster, \
-                distributed.Client(cluster) as client:
+        with (
+            distributed.LocalCluster(
+                n_workers=cores,
+                threads_per_worker=1,
+                processes=True,
+                host="127.0.0.1",
+                dashboard_address=None,
+                silence_logs=40,
+            ) as cluster,
+            distributed.Client(cluster) as client,
+        ):
             run_batch(tasks[:cores], subjects[:1], client=client)  # the workers import the package
             startup["Dask LocalCluster"] = time.perf_counter() - start
             run_batch(tasks[:1], subjects[:1], workers=1)  # start the forkserver (once per process, as in the CLI)
@@ -183,9 +200,12 @@ def batch_stages(n_tasks: int, frames: int, repeats: int = 3) -> dict[str, float
     from shoulder_fmu.batch.results import write_result
 
     tasks, subjects = _batch_job(n_tasks, frames)
-    stages: dict[str, list[float]] = {"prepare, per task (client)": [], "core, per run (worker)": [],
-                                      "summary + Parquet bytes, per run (worker)": [],
-                                      "atomic write, per result (client)": []}
+    stages: dict[str, list[float]] = {
+        "prepare, per task (client)": [],
+        "core, per run (worker)": [],
+        "summary + Parquet bytes, per run (worker)": [],
+        "atomic write, per result (client)": [],
+    }
     names = list(stages)
     with tempfile.TemporaryDirectory() as scratch:
         for r in range(repeats):
@@ -214,16 +234,19 @@ def _first_pool_seconds(workers: int) -> float:
     has imported the package (the forkserver starts and imports it too): what one ``shoulder-fmu batch`` pays once."""
     import subprocess
 
-    code = ("import time; from shoulder_fmu.batch.executors import LocalExecutor\n"
-            "if __name__ == '__main__':\n"
-            f"    s = time.perf_counter(); e = LocalExecutor({workers}); e.start()\n"
-            f"    [f.result() for f in [e._pool.submit(eval, '0') for _ in range({workers})]]\n"
-            "    print(time.perf_counter() - s); e.close()\n")
+    code = (
+        "import time; from shoulder_fmu.batch.executors import LocalExecutor\n"
+        "if __name__ == '__main__':\n"
+        f"    s = time.perf_counter(); e = LocalExecutor({workers}); e.start()\n"
+        f"    [f.result() for f in [e._pool.submit(eval, '0') for _ in range({workers})]]\n"
+        "    print(time.perf_counter() - s); e.close()\n"
+    )
     with tempfile.TemporaryDirectory() as folder:
         script = pathlib.Path(folder) / "first_pool.py"
         script.write_text(code)
-        return float(subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
-                                    check=True).stdout.split()[-1])
+        return float(
+            subprocess.run([sys.executable, str(script)], capture_output=True, text=True, check=True).stdout.split()[-1]
+        )
 
 
 def _warm_pool_seconds(workers: int, repeats: int = 5) -> float:
@@ -249,12 +272,18 @@ def main() -> None:
     parser.add_argument("--skip-batch", action="store_true", help="leave out the batch section")
     parser.add_argument("--only", choices=("pipeline", "backends", "fmu", "batch"), help="run one section")
     args = parser.parse_args()
-    sections = {"pipeline", "backends"} | ({"fmu"} if not args.skip_fmu else set()) | ({"batch"} if not args.skip_batch else set())
+    sections = (
+        {"pipeline", "backends"}
+        | ({"fmu"} if not args.skip_fmu else set())
+        | ({"batch"} if not args.skip_batch else set())
+    )
     if args.only:
         sections = {args.only}
     q = args.quick
-    print(f"shoulder-fmu benchmarks, {datetime.datetime.now().isoformat(timespec='minutes')}, {platform.node()}, "
-          f"{os.cpu_count()} cores, {platform.processor() or platform.machine()}, Python {platform.python_version()}")
+    print(
+        f"shoulder-fmu benchmarks, {datetime.datetime.now().isoformat(timespec='minutes')}, {platform.node()}, "
+        f"{os.cpu_count()} cores, {platform.processor() or platform.machine()}, Python {platform.python_version()}"
+    )
     print(f"load average at start (1/5/15 min): {load()}")
     summary = []
     if "pipeline" in sections:
@@ -278,19 +307,28 @@ def pipeline_section(q: bool, summary: list) -> None:
     for name, rate in rates.items():
         print(f"   {name:28s} {rate:9.0f} frames/s  {1e6 / rate:7.1f} us/frame  {rate / PIPELINE_TARGET:5.2f} x target")
     best = max(rates.values())
-    summary.append(("native pipeline, frames/s on one core", f"{min(rates.values()):.0f}-{best:.0f}",
-                    f">= {PIPELINE_TARGET:.0f}", "yes" if min(rates.values()) >= PIPELINE_TARGET else
-                    ("partly" if best >= PIPELINE_TARGET else "no")))
+    summary.append(
+        (
+            "native pipeline, frames/s on one core",
+            f"{min(rates.values()):.0f}-{best:.0f}",
+            f">= {PIPELINE_TARGET:.0f}",
+            "yes" if min(rates.values()) >= PIPELINE_TARGET else ("partly" if best >= PIPELINE_TARGET else "no"),
+        )
+    )
 
 
 def backends_section(q: bool, summary: list) -> None:
     frames_b, repeats_b = (5, 1) if q else (20, 3)
-    print(f"\n2. solver backends through the whole pipeline, the same {frames_b} static frames of a reach "
-          f"(median of {repeats_b} runs; native {max(repeats_b * 20, 50)})")
+    print(
+        f"\n2. solver backends through the whole pipeline, the same {frames_b} static frames of a reach "
+        f"(median of {repeats_b} runs; native {max(repeats_b * 20, 50)})"
+    )
     per_frame = backends(frames_b, repeats_b)
     for name, seconds in per_frame.items():
-        print(f"   {name:8s} {seconds * 1e6:10.1f} us/frame  {1 / seconds:9.1f} frames/s  "
-              f"{seconds / per_frame['native']:8.1f} x native")
+        print(
+            f"   {name:8s} {seconds * 1e6:10.1f} us/frame  {1 / seconds:9.1f} frames/s  "
+            f"{seconds / per_frame['native']:8.1f} x native"
+        )
     n_problems, repeats_s = (5, 5) if q else (20, 20)
     print(f"   the solvers alone on the same {n_problems} random shoulder-shaped problems (bench_solver.py):")
     import bench_solver
@@ -298,31 +336,54 @@ def backends_section(q: bool, summary: list) -> None:
     rows = bench_solver.measure(n_problems, repeats_s)
     native_solve = rows["native C, cold"][0]
     for name, (seconds, iterations) in rows.items():
-        print(f"   {name:34s} {seconds * 1e6:10.1f} us/solve  {iterations:5.1f} iterations  {seconds / native_solve:8.1f} x")
+        print(
+            f"   {name:34s} {seconds * 1e6:10.1f} us/solve  {iterations:5.1f} iterations  {seconds / native_solve:8.1f} x"
+        )
     pipeline_ratio = per_frame["cvxpy"] / per_frame["native"]
     solver_ratio = rows["cvxpy + Clarabel"][0] / native_solve
-    summary.append(("cvxpy / native, whole pipeline per frame", f"{pipeline_ratio:.0f}x", f">= {CVXPY_TARGET:.0f}x",
-                    "yes" if pipeline_ratio >= CVXPY_TARGET else "no"))
-    summary.append(("cvxpy / native, solver alone", f"{solver_ratio:.0f}x", f">= {CVXPY_TARGET:.0f}x",
-                    "yes" if solver_ratio >= CVXPY_TARGET else "no"))
-    summary.append(("osqp / native, whole pipeline per frame", f"{per_frame['osqp'] / per_frame['native']:.0f}x", "", ""))
+    summary.append(
+        (
+            "cvxpy / native, whole pipeline per frame",
+            f"{pipeline_ratio:.0f}x",
+            f">= {CVXPY_TARGET:.0f}x",
+            "yes" if pipeline_ratio >= CVXPY_TARGET else "no",
+        )
+    )
+    summary.append(
+        (
+            "cvxpy / native, solver alone",
+            f"{solver_ratio:.0f}x",
+            f">= {CVXPY_TARGET:.0f}x",
+            "yes" if solver_ratio >= CVXPY_TARGET else "no",
+        )
+    )
+    summary.append(
+        ("osqp / native, whole pipeline per frame", f"{per_frame['osqp'] / per_frame['native']:.0f}x", "", "")
+    )
 
 
 def fmu_section(q: bool, summary: list) -> None:
     frames_f, repeats_f = (100, 3) if q else (400, 9)
-    print(f"\n3. FMU, set inputs + fmi2DoStep + get outputs, {frames_f}-frame reach, median of {repeats_f} runs "
-          "(fmu_throughput.py; builds the FMU)")
+    print(
+        f"\n3. FMU, set inputs + fmi2DoStep + get outputs, {frames_f}-frame reach, median of {repeats_f} runs "
+        "(fmu_throughput.py; builds the FMU)"
+    )
     import fmu_throughput
 
     fmu = fmu_throughput.measure(frames_f, repeats_f)
-    for name, label in (("host", "C host (dlopen, no Python)"), ("fmpy", "fmpy (ctypes)"),
-                        ("api", "Python API batch call (sm_run)")):
+    for name, label in (
+        ("host", "C host (dlopen, no Python)"),
+        ("fmpy", "fmpy (ctypes)"),
+        ("api", "Python API batch call (sm_run)"),
+    ):
         print(f"   {label:32s} {fmu[name]:9.2f} us/frame  {1e6 / fmu[name]:9.0f} frames/s")
     if fmu["wine"] is None:
         print("   Windows C host under Wine: not measured (Wine is not installed)")
     else:
-        print(f"   {'Windows C host, win64, Wine':32s} {fmu['wine']:9.2f} us/frame  {1e6 / fmu['wine']:9.0f} frames/s  "
-              f"({fmu['wine'] / fmu['host']:.2f}x the linux64 binary)")
+        print(
+            f"   {'Windows C host, win64, Wine':32s} {fmu['wine']:9.2f} us/frame  {1e6 / fmu['wine']:9.0f} frames/s  "
+            f"({fmu['wine'] / fmu['host']:.2f}x the linux64 binary)"
+        )
     print(f"   fmpy / C host {fmu['fmpy'] / fmu['host']:.1f}x, C host / Python API {fmu['host'] / fmu['api']:.2f}x")
     summary.append(("FMU doStep, C host, frames/s", f"{1e6 / fmu['host']:.0f}", "", ""))
     summary.append(("FMU doStep, fmpy, frames/s", f"{1e6 / fmu['fmpy']:.0f}", "", ""))
@@ -331,20 +392,29 @@ def fmu_section(q: bool, summary: list) -> None:
 def batch_section(q: bool, summary: list) -> None:
     n_tasks, frames_t, repeats_t = (4, 100, 1) if q else (12, 250, 6)
     cores = os.cpu_count() or 1
-    print(f"\n4. batch throughput: {n_tasks} tasks x 4 subjects of {frames_t} frames, results written, "
-          f"median of {repeats_t} interleaved runs. Each local run starts its {cores} worker processes (forked from "
-          "the running forkserver); the Dask cluster runs before timing; the CLI is a new process each time "
-          "(interpreter, imports, reading the task files, its first pool)")
+    print(
+        f"\n4. batch throughput: {n_tasks} tasks x 4 subjects of {frames_t} frames, results written, "
+        f"median of {repeats_t} interleaved runs. Each local run starts its {cores} worker processes (forked from "
+        "the running forkserver); the Dask cluster runs before timing; the CLI is a new process each time "
+        "(interpreter, imports, reading the task files, its first pool)"
+    )
     seconds, runs, frames_per_run, startup = batch_throughput(n_tasks, frames_t, repeats_t)
     reference = seconds["local, 1 process"]
     for name, s in seconds.items():
-        print(f"   {name:36s} {s:7.2f} s  {runs / s:7.1f} runs/s  {runs * frames_per_run / s:8.0f} frames/s  "
-              f"{reference / s:5.2f} x 1 process")
-    print(f"   start-up, {cores} workers: " + ", ".join(f"{k} {v:.2f} s" for k, v in startup.items())
-          + " (the first two not in the times above, the last in every local one)")
+        print(
+            f"   {name:36s} {s:7.2f} s  {runs / s:7.1f} runs/s  {runs * frames_per_run / s:8.0f} frames/s  "
+            f"{reference / s:5.2f} x 1 process"
+        )
+    print(
+        f"   start-up, {cores} workers: "
+        + ", ".join(f"{k} {v:.2f} s" for k, v in startup.items())
+        + " (the first two not in the times above, the last in every local one)"
+    )
     stages = batch_stages(n_tasks, frames_t)
-    print("   stages, one after the other in this process: "
-          + ", ".join(f"{name} {ms:.1f} ms" for name, ms in stages.items()))
+    print(
+        "   stages, one after the other in this process: "
+        + ", ".join(f"{name} {ms:.1f} ms" for name, ms in stages.items())
+    )
     local, dask = seconds[f"local, {cores} processes"], seconds[f"Dask LocalCluster, {cores} workers"]
     summary.append((f"batch, local {cores} processes, frames/s", f"{runs * frames_per_run / local:.0f}", "", ""))
     summary.append((f"batch, local {cores} processes / 1 process, speed", f"{reference / local:.2f}x", "", ""))

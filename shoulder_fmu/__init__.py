@@ -7,10 +7,10 @@ DataFrames with units in the column names), task I/O, the CLI, authoring, report
     >>> result = sf.analyze(task_dataframe, sf.Subject.percentile("50M"))
 """
 
-from shoulder_fmu.errors import InputError
-from shoulder_fmu.subject import Subject
-from shoulder_fmu.model import Options, ShoulderModel
 from shoulder_fmu.analysis import analyze
+from shoulder_fmu.errors import InputError
+from shoulder_fmu.model import Options, ShoulderModel
+from shoulder_fmu.subject import Subject
 
 __version__ = "0.1.0"
 __all__ = ["InputError", "Subject", "Options", "ShoulderModel", "analyze", "__version__"]

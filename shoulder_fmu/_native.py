@@ -56,8 +56,9 @@ def _quantities() -> list[dict]:
     factor = _declare("sm_quantity_factor", ctypes.c_double, ctypes.c_int)
     integer = _declare("sm_quantity_integer", ctypes.c_int, ctypes.c_int)
     text = {key: _text(f"sm_quantity_{key}") for key in ("name", "unit", "table_unit", "suffix")}
-    return [dict(**{key: f(q) for key, f in text.items()}, factor=factor(q), integer=bool(integer(q)))
-            for q in range(count)]
+    return [
+        dict(**{key: f(q) for key, f in text.items()}, factor=factor(q), integer=bool(integer(q))) for q in range(count)
+    ]
 
 
 #: Quantities (sm_quantity, SM_QUANTITY_TABLE) by index: name (ANGLE, FORCE, ...), SI unit, table unit (that of the
@@ -78,9 +79,17 @@ def _options_table() -> list[dict]:
     qty = _declare("sm_option_quantity", ctypes.c_int, ctypes.c_int)
     numbers = {key: _declare(f"sm_option_{key}", ctypes.c_double, ctypes.c_int) for key in ("default", "min", "max")}
     name, items, desc = _text("sm_option_name"), _text("sm_option_items"), _text("sm_option_description")
-    return [dict(name=name(i), ctype=(ctypes.c_double, ctypes.c_int)[kind(i)], quantity=qty(i),
-                 items=tuple(items(i).split()) if items(i) else None, description=desc(i),
-                 **{key: f(i) for key, f in numbers.items()}) for i in range(count)]
+    return [
+        dict(
+            name=name(i),
+            ctype=(ctypes.c_double, ctypes.c_int)[kind(i)],
+            quantity=qty(i),
+            items=tuple(items(i).split()) if items(i) else None,
+            description=desc(i),
+            **{key: f(i) for key, f in numbers.items()},
+        )
+        for i in range(count)
+    ]
 
 
 #: The model options (sm_options, SM_OPTION_TABLE) in their order: name, ctypes type, quantity, default, min and max
@@ -125,7 +134,9 @@ sm_data_message = _declare("sm_data_message", ctypes.c_char_p, _p)
 sm_step = _declare("sm_step", ctypes.c_int, _p, _p, _dp, _dp)
 sm_run = _declare("sm_run", ctypes.c_int, _p, _p, ctypes.c_int, _dp, _dp, _ip)
 sm_frame_problem = _declare("sm_frame_problem", ctypes.c_int, _p, _p, _dp, ctypes.c_int, _dp, _dp, _dp, _dp, _dp)
-sm_frame_solution = _declare("sm_frame_solution", ctypes.c_int, _p, _p, _dp, ctypes.c_int, ctypes.c_int, ctypes.c_int, _dp)
+sm_frame_solution = _declare(
+    "sm_frame_solution", ctypes.c_int, _p, _p, _dp, ctypes.c_int, ctypes.c_int, ctypes.c_int, _dp
+)
 sm_angles_to_matrix = _declare("sm_angles_to_matrix", None, ctypes.c_int, _dp, _dp)
 sm_matrix_to_angles = _declare("sm_matrix_to_angles", None, ctypes.c_int, _dp, _dp, _dp)
 sm_version = _declare("sm_version", ctypes.c_char_p)
@@ -172,8 +183,9 @@ OUTPUT_INDEX = {row["name"]: i for i, row in enumerate(OUTPUTS)}
 NX = _declare("sm_problem_unknowns", ctypes.c_int)()
 #: The result column that reports each unknown, in the unknowns' order (muscles, ligaments, SC, AC, GH contact xyz,
 #: scapulothoracic, stability coefficients, SC axial moment; sm_problem_unknown_output).
-UNKNOWN_COLUMNS = tuple(OUTPUTS[_declare("sm_problem_unknown_output", ctypes.c_int, ctypes.c_int)(i)]["column"]
-                        for i in range(NX))
+UNKNOWN_COLUMNS = tuple(
+    OUTPUTS[_declare("sm_problem_unknown_output", ctypes.c_int, ctypes.c_int)(i)]["column"] for i in range(NX)
+)
 NEQ = _declare("sm_problem_equations", ctypes.c_int)()
 #: Lippitt & Matsen (1993) dislocation ratios of the 8 glenoid directions (0 superior, 45 deg steps to anterior).
 DISLOCATION_RATIOS = tuple(_declare("sm_dislocation_ratio", ctypes.c_double, ctypes.c_int)(i) for i in range(8))
@@ -262,6 +274,17 @@ class IpmInfo(ctypes.Structure):
 sm_ipm_default_settings = _declare("sm_ipm_default_settings", None, ctypes.POINTER(IpmSettings))
 sm_ipm_work_size = _declare("sm_ipm_work_size", ctypes.c_size_t)
 sm_ipm_solve = _declare(
-    "sm_ipm_solve", ctypes.c_int, _p, ctypes.POINTER(IpmSettings), ctypes.c_int, ctypes.c_int,
-    _dp, _dp, _dp, _dp, _dp, _dp, ctypes.POINTER(IpmInfo),
+    "sm_ipm_solve",
+    ctypes.c_int,
+    _p,
+    ctypes.POINTER(IpmSettings),
+    ctypes.c_int,
+    ctypes.c_int,
+    _dp,
+    _dp,
+    _dp,
+    _dp,
+    _dp,
+    _dp,
+    ctypes.POINTER(IpmInfo),
 )

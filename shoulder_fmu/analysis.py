@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
-from typing import Iterable, Iterator
+from collections.abc import Iterable, Iterator
 
 import numpy as np
 import pandas as pd
@@ -93,12 +93,17 @@ class InputStream:
         if self._girdle:
             g, k = nat.GIRDLE_INPUT, nat.NGIRDLE
             x[:, g : g + k], x[:, g + k : g + 2 * k], x[:, g + 2 * k : g + 3 * k] = (
-                angles[:, q:], rates[:, q:], accelerations[:, q:])
+                angles[:, q:],
+                rates[:, q:],
+                accelerations[:, q:],
+            )
             x[:, nat.GIRDLE_MEASURED] = 1.0
         return x
 
 
-def prepare_task(task: pd.DataFrame, options: Options | None, source: str = "task") -> tuple[pd.DataFrame, Options, np.ndarray]:
+def prepare_task(
+    task: pd.DataFrame, options: Options | None, source: str = "task"
+) -> tuple[pd.DataFrame, Options, np.ndarray]:
     """The subject-independent part of a run: the validated task (``task.checked_task``: a ValidatedTask is taken
     as it is), the options with the task's ``side`` applied (from its ``side`` column, when it has one) and the
     native inputs. A batch does this once per task."""
@@ -120,8 +125,9 @@ def prepare(task: pd.DataFrame, subject: Subject, options: Options | None, sourc
     return task, ShoulderModel(subject, options), x
 
 
-def raise_for_bad_frames(model: ShoulderModel, x: np.ndarray, status: np.ndarray, source: str,
-                         first_row: int = 0) -> None:
+def raise_for_bad_frames(
+    model: ShoulderModel, x: np.ndarray, status: np.ndarray, source: str, first_row: int = 0
+) -> None:
     """InputError naming the first frame the core discarded, with the core's message (``first_row``: the row of
     x[0] in the task)."""
     bad = np.flatnonzero(status >= nat.DISCARD)
@@ -159,9 +165,14 @@ def analyze(task: pd.DataFrame, subject: Subject, options: Options | None = None
     return parts[0] if len(parts) == 1 else pd.concat(parts, ignore_index=True)
 
 
-def analyze_chunks(chunks: Iterable[pd.DataFrame], subject: Subject, options: Options | None = None,
-                   source: str = "task", header_lines: int | None = None,
-                   ignore_extra_columns: bool = False) -> Iterator[pd.DataFrame]:
+def analyze_chunks(
+    chunks: Iterable[pd.DataFrame],
+    subject: Subject,
+    options: Options | None = None,
+    source: str = "task",
+    header_lines: int | None = None,
+    ignore_extra_columns: bool = False,
+) -> Iterator[pd.DataFrame]:
     """``analyze`` for a task that arrives in consecutive parts (task tables, e.g. a long recording read a part
     at a time): the result table a part at a time, in order, one row per frame, with the numbers of the whole
     task (docs/streaming.md); memory holds a part, not the task. One model runs every part, so the solver's warm

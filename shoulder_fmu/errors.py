@@ -13,7 +13,9 @@ class InputError(ValueError):
     def __init__(self, message: str, source: str | None = None, line: int | None = None, field: str | None = None):
         self.source, self.line, self.field = source, line, field
         where = ", ".join(
-            part for part in (source, f"line {line}" if line is not None else None, f"field {field}" if field else None) if part
+            part
+            for part in (source, f"line {line}" if line is not None else None, f"field {field}" if field else None)
+            if part
         )
         super().__init__(f"{where}: {message}" if where else message)
 

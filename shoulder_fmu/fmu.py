@@ -40,8 +40,9 @@ def fmi2_headers_dir() -> pathlib.Path:
     return pathlib.Path(fmpy.__file__).parent / "c-code"
 
 
-def build_fmu(output: str | pathlib.Path, build_dir: str | pathlib.Path | None = None,
-              cross: bool = True) -> pathlib.Path:
+def build_fmu(
+    output: str | pathlib.Path, build_dir: str | pathlib.Path | None = None, cross: bool = True
+) -> pathlib.Path:
     """Build ShoulderModel.fmu with CMake from the package's fmu_build/ and core sources; returns its path.
 
     ``cross=True`` (the release FMU): binaries for linux64 (glibc 2.17), win64 and darwin64 (x86_64 and arm64),
@@ -52,16 +53,27 @@ def build_fmu(output: str | pathlib.Path, build_dir: str | pathlib.Path | None =
     if cmake is None:
         raise FMUBuildError("cmake was not found on PATH: install it (Debian: apt-get install cmake) to build the FMU")
     if cross and importlib.util.find_spec("ziglang") is None:
-        raise FMUBuildError("the release FMU's Windows, macOS and Linux binaries are cross-compiled with zig, which is "
-                            "not installed: pip install ziglang (or build a development FMU with the host's linux64 "
-                            "binary only: shoulder-fmu build-fmu --host-only)")
+        raise FMUBuildError(
+            "the release FMU's Windows, macOS and Linux binaries are cross-compiled with zig, which is "
+            "not installed: pip install ziglang (or build a development FMU with the host's linux64 "
+            "binary only: shoulder-fmu build-fmu --host-only)"
+        )
     output = pathlib.Path(output).resolve()
     with tempfile.TemporaryDirectory(prefix="shoulder-fmu-build-") as scratch:
         build = pathlib.Path(build_dir) if build_dir else pathlib.Path(scratch)
         steps = [
-            [cmake, "-S", str(FMU_BUILD_DIR), "-B", str(build), "-DCMAKE_BUILD_TYPE=Release",
-             f"-DFMI2_HEADERS_DIR={fmi2_headers_dir()}", f"-DFMU_OUTPUT={output}", f"-DFMU_PYTHON={sys.executable}",
-             f"-DFMU_CROSS={'ON' if cross else 'OFF'}"],
+            [
+                cmake,
+                "-S",
+                str(FMU_BUILD_DIR),
+                "-B",
+                str(build),
+                "-DCMAKE_BUILD_TYPE=Release",
+                f"-DFMI2_HEADERS_DIR={fmi2_headers_dir()}",
+                f"-DFMU_OUTPUT={output}",
+                f"-DFMU_PYTHON={sys.executable}",
+                f"-DFMU_CROSS={'ON' if cross else 'OFF'}",
+            ],
             [cmake, "--build", str(build), "--parallel", "2"],
         ]
         for step in steps:
@@ -76,14 +88,18 @@ def start_values(subject: Subject, options: Options) -> dict:
     """FMU parameter values (SI; Booleans as bool) for a subject and model options: every option of the core
     (``model.native_options``). The FMU solves with the native solver only: another is an InputError."""
     if options.solver != "native":
-        raise InputError(f"the FMU solves with the native solver only, not {options.solver!r}: analyse the task "
-                         "through analyze for another solver", field="solver")
+        raise InputError(
+            f"the FMU solves with the native solver only, not {options.solver!r}: analyse the task "
+            "through analyze for another solver",
+            field="solver",
+        )
     flags = {row["name"] for row in nat.OPTIONS if row["quantity"] == nat.QUANTITY["FLAG"]}
     return {name: bool(value) if name in flags else value for name, value in native_options(subject, options).items()}
 
 
-def simulate_task(fmu: str | pathlib.Path, task: pd.DataFrame, subject: Subject, options: Options | None = None,
-                  source: str = "task") -> pd.DataFrame:
+def simulate_task(
+    fmu: str | pathlib.Path, task: pd.DataFrame, subject: Subject, options: Options | None = None, source: str = "task"
+) -> pd.DataFrame:
     """Co-simulate ``task`` (a task table, evenly sampled) through the FMU with ``fmpy.simulate_fmu``.
 
     fmpy sets the inputs of frame k at t_k and reads the outputs after the step to t_k + dt, so the FMU's
@@ -95,8 +111,12 @@ def simulate_task(fmu: str | pathlib.Path, task: pd.DataFrame, subject: Subject,
     options = options or Options()
     task = validate_task(task, source=source)
     if measured_girdle(task) is not None:
-        raise InputError("the FMU has no inputs for measured girdle angles (it runs the shoulder rhythm): analyse a "
-                         "task with them through analyze", source=source, field=GIRDLE_COLUMNS[0])
+        raise InputError(
+            "the FMU has no inputs for measured girdle angles (it runs the shoulder rhythm): analyse a "
+            "task with them through analyze",
+            source=source,
+            field=GIRDLE_COLUMNS[0],
+        )
     side = task_side(task)
     if side and side != options.side:
         options = Options(**{**options.__dict__, "side": side})
@@ -112,14 +132,24 @@ def simulate_task(fmu: str | pathlib.Path, task: pd.DataFrame, subject: Subject,
         if status >= DISCARD_STATUS:
             problems.append(message.decode(errors="replace").replace("%%", "%").replace("##", "#"))
 
-    result = fmpy.simulate_fmu(str(fmu), fmi_type="CoSimulation", start_time=time[0], stop_time=time[-1] + dt,
-                               output_interval=dt, input=signals, output=OUTPUT_NAMES, logger=collect,
-                               start_values=start_values(subject, options))
+    result = fmpy.simulate_fmu(
+        str(fmu),
+        fmi_type="CoSimulation",
+        start_time=time[0],
+        stop_time=time[-1] + dt,
+        output_interval=dt,
+        input=signals,
+        output=OUTPUT_NAMES,
+        logger=collect,
+        start_values=start_values(subject, options),
+    )
     if problems or len(result) != len(task) + 1:
         # a discarded step ends the co-simulation at the last completed frame
         frame = int(np.searchsorted(time, result["time"][-1] - 0.5 * dt)) if len(result) else 0
-        raise InputError(problems[-1] if problems else f"the FMU stopped after {len(result) - 1} of {len(task)} frames",
-                         source=f"{source} row {frame}")
+        raise InputError(
+            problems[-1] if problems else f"the FMU stopped after {len(result) - 1} of {len(task)} frames",
+            source=f"{source} row {frame}",
+        )
     factors = np.array([row["factor"] for row in nat.OUTPUTS])
     values = np.column_stack([result[name][1:].astype(np.float64) for name in OUTPUT_NAMES])
     return result_table(time, values * factors)

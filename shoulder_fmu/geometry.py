@@ -12,7 +12,7 @@ Arrays are global (+x right, +y forward, +z up), SI units; for the left side the
 from __future__ import annotations
 
 import dataclasses
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import pandas as pd
@@ -69,8 +69,9 @@ class Geometry:
         zero for elements that do not cross it. For a small rotation of the distal side by an angle about the unit
         axis a through the joint centre, the element's length changes by -(r x u) . a per radian."""
         if articulation not in nat.ARTICULATIONS:
-            raise InputError(f"articulation {articulation!r}: expected one of {', '.join(nat.ARTICULATIONS)}",
-                             field="articulation")
+            raise InputError(
+                f"articulation {articulation!r}: expected one of {', '.join(nat.ARTICULATIONS)}", field="articulation"
+            )
         arms = self.frames["moment_arm"][:, :, nat.ARTICULATIONS.index(articulation), :]
         columns = {TIME_COLUMN: self.time_s}
         for i, muscle in enumerate(nat.MUSCLES):
@@ -84,8 +85,13 @@ class Geometry:
         return {m: record["muscle_path"][i, : record["muscle_npath"][i]].copy() for i, m in enumerate(nat.MUSCLES)}
 
 
-def compute(task: pd.DataFrame, subject: Subject, options: Options | None = None, source: str = "task",
-            frames: Sequence[int] | None = None) -> Geometry:
+def compute(
+    task: pd.DataFrame,
+    subject: Subject,
+    options: Options | None = None,
+    source: str = "task",
+    frames: Sequence[int] | None = None,
+) -> Geometry:
     """The geometry of every frame of a task table (SPEC 5.1; a one-row table is a posture), or of the ``frames``
     given (indices, in order; a frame's record is 20 kB, so a long recording's geometry is computed where it is
     needed). With dynamics on (the default) a recording is filtered and differentiated as in ``analyze``, and

@@ -38,7 +38,9 @@ def matrix_to_angles(sequence: str, matrix, hint=None) -> np.ndarray:
     previous = 0.0 if hint is None else float(hint)
     for i in range(len(flat)):
         h = np.array([previous, 0.0, 0.0])
-        nat.sm_matrix_to_angles(SEQUENCES[sequence], nat.as_double_ptr(flat[i]), nat.as_double_ptr(h), nat.as_double_ptr(out[i]))
+        nat.sm_matrix_to_angles(
+            SEQUENCES[sequence], nat.as_double_ptr(flat[i]), nat.as_double_ptr(h), nat.as_double_ptr(out[i])
+        )
         if hint is None:
             previous = out[i, 0]
     return out.reshape(m.shape[:-2] + (3,))
@@ -55,7 +57,12 @@ def axis_rotation(k: int, a: float) -> np.ndarray:
 
 def thorax_matrix(flexion: float, lateral_bend: float, axial_rotation: float) -> np.ndarray:
     """Thorax frame in global axes for the trunk angles of the task table (rad), as the core builds it."""
-    return axis_rotation(0, -flexion) @ axis_rotation(1, lateral_bend) @ axis_rotation(2, axial_rotation) @ THORAX_TO_GLOBAL
+    return (
+        axis_rotation(0, -flexion)
+        @ axis_rotation(1, lateral_bend)
+        @ axis_rotation(2, axial_rotation)
+        @ THORAX_TO_GLOBAL
+    )
 
 
 def humerothoracic_from_vectors(upper_arm, forearm, thorax=None, straight_elbow_axial=0.0):
@@ -68,11 +75,11 @@ def humerothoracic_from_vectors(upper_arm, forearm, thorax=None, straight_elbow_
     T = THORAX_TO_GLOBAL if thorax is None else np.asarray(thorax, dtype=float)
     a = T.T @ np.asarray(upper_arm, dtype=float)
     f = T.T @ np.asarray(forearm, dtype=float)
-    y = -a / np.linalg.norm(a)                       # humerus y: elbow -> shoulder
+    y = -a / np.linalg.norm(a)  # humerus y: elbow -> shoulder
     f = f / np.linalg.norm(f)
     flexion = float(np.arccos(np.clip(np.dot(-y, f), -1.0, 1.0)))
     if flexion > np.radians(1.0):
-        x = f + np.cos(flexion) * y                  # forearm = sin(flex) x - cos(flex) y
+        x = f + np.cos(flexion) * y  # forearm = sin(flex) x - cos(flex) y
         x /= np.linalg.norm(x)
         R = np.column_stack([x, y, np.cross(x, y)])
         plane, elevation, axial = matrix_to_angles("yxy", R)

@@ -26,9 +26,16 @@ _FLAG = nat.QUANTITY["FLAG"]
 CORE_OPTIONS = {row["name"]: row for row in nat.OPTIONS}
 #: The core options a Subject sets (stature_m, mass_kg, sex) and those Options fields set, by field.
 SUBJECT_OPTIONS = ("stature", "mass", "sex")
-OPTION_FIELDS = {"side": "side", "dynamics": "dynamics", "specific_tension_N_per_cm2": "specific_tension",
-                 "strength_scale": "strength_scale", "stability_multiplier": "stability_multiplier",
-                 "ligaments": "ligaments", "gravity_mps2": "gravity", "filter_cutoff_hz": "filter_cutoff"}
+OPTION_FIELDS = {
+    "side": "side",
+    "dynamics": "dynamics",
+    "specific_tension_N_per_cm2": "specific_tension",
+    "strength_scale": "strength_scale",
+    "stability_multiplier": "stability_multiplier",
+    "ligaments": "ligaments",
+    "gravity_mps2": "gravity",
+    "filter_cutoff_hz": "filter_cutoff",
+}
 
 
 def _api_value(name: str, si: float):
@@ -116,8 +123,12 @@ class ShoulderModel:
         self.options = options or Options()
         err = ctypes.create_string_buffer(512)
         handle = ctypes.c_void_p()
-        if nat.sm_model_create(ctypes.byref(_native_struct(subject, self.options)), ctypes.byref(handle), err,
-                               len(err)) != nat.OK:
+        if (
+            nat.sm_model_create(
+                ctypes.byref(_native_struct(subject, self.options)), ctypes.byref(handle), err, len(err)
+            )
+            != nat.OK
+        ):
             raise _option_error(err.value.decode())
         self._model = handle
         self._data = ctypes.c_void_p()
@@ -138,8 +149,15 @@ class ShoulderModel:
         for i, name in enumerate(SEGMENTS):
             s = nat.sm_model_segment(self._model, i).contents
             rows.append(
-                dict(segment=name, length_m=s.length, mass_kg=s.mass, com_m=s.com,
-                     inertia_x_kgm2=s.inertia[0], inertia_y_kgm2=s.inertia[1], inertia_z_kgm2=s.inertia[2])
+                dict(
+                    segment=name,
+                    length_m=s.length,
+                    mass_kg=s.mass,
+                    com_m=s.com,
+                    inertia_x_kgm2=s.inertia[0],
+                    inertia_y_kgm2=s.inertia[1],
+                    inertia_z_kgm2=s.inertia[2],
+                )
             )
         return pd.DataFrame(rows).set_index("segment")
 
@@ -160,7 +178,9 @@ class ShoulderModel:
         out = np.zeros((len(x), nat.NOUT))
         status = np.zeros(len(x), dtype=np.intc)
         if self.options.solver == "native":
-            nat.sm_run(self._model, self._data, len(x), nat.as_double_ptr(x), nat.as_double_ptr(out), nat.as_int_ptr(status))
+            nat.sm_run(
+                self._model, self._data, len(x), nat.as_double_ptr(x), nat.as_double_ptr(out), nat.as_int_ptr(status)
+            )
         else:
             for i in range(len(x)):
                 status[i] = self._step_with_reference_solver(x[i], out[i])
@@ -174,8 +194,17 @@ class ShoulderModel:
         x = np.ascontiguousarray(frame_inputs, dtype=np.float64).reshape(nat.NINPUT_DOUBLES)
         A, b = np.zeros((nat.NEQ, nat.NX)), np.zeros(nat.NEQ)
         w, lo, hi = np.zeros(nat.NX), np.zeros(nat.NX), np.zeros(nat.NX)
-        s = nat.sm_frame_problem(self._model, self._data, nat.as_double_ptr(x), int(relax_capacity), nat.as_double_ptr(A),
-                                 nat.as_double_ptr(b), nat.as_double_ptr(w), nat.as_double_ptr(lo), nat.as_double_ptr(hi))
+        s = nat.sm_frame_problem(
+            self._model,
+            self._data,
+            nat.as_double_ptr(x),
+            int(relax_capacity),
+            nat.as_double_ptr(A),
+            nat.as_double_ptr(b),
+            nat.as_double_ptr(w),
+            nat.as_double_ptr(lo),
+            nat.as_double_ptr(hi),
+        )
         return None if s >= nat.DISCARD else Problem(A, b, w, lo, hi)
 
     def _step_with_reference_solver(self, frame_inputs: np.ndarray, out: np.ndarray) -> int:
@@ -184,7 +213,9 @@ class ShoulderModel:
 
         bounded = self.frame_problem(frame_inputs)
         if bounded is None:
-            nat.sm_step(self._model, self._data, nat.as_double_ptr(np.ascontiguousarray(frame_inputs)), nat.as_double_ptr(out))
+            nat.sm_step(
+                self._model, self._data, nat.as_double_ptr(np.ascontiguousarray(frame_inputs)), nat.as_double_ptr(out)
+            )
             return int(out[nat.OUTPUT_INDEX["frame_status"]])
         solution = solve(bounded, self.options.solver)
         iterations, capacity_exceeded = solution.iterations, 0
@@ -194,8 +225,15 @@ class ShoulderModel:
             muscles = slice(0, nat.NMUSCLE)
             capacity_exceeded = int(np.any(solution.x[muscles] > bounded.hi[muscles] * (1 + 1e-9)))
         x = np.ascontiguousarray(solution.x)
-        return nat.sm_frame_solution(self._model, self._data, nat.as_double_ptr(x), _STATUS_CODE[solution.status],
-                                     iterations, capacity_exceeded, nat.as_double_ptr(out))
+        return nat.sm_frame_solution(
+            self._model,
+            self._data,
+            nat.as_double_ptr(x),
+            _STATUS_CODE[solution.status],
+            iterations,
+            capacity_exceeded,
+            nat.as_double_ptr(out),
+        )
 
     def run_geometry(self, inputs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Like ``run``, also returning each frame's geometry: a structured array of ``_native.GEOMETRY_DTYPE``
@@ -206,16 +244,29 @@ class ShoulderModel:
         out = np.zeros((len(x), nat.NOUT))
         status = np.zeros(len(x), dtype=np.intc)
         geometry = np.zeros(len(x), dtype=nat.GEOMETRY_DTYPE)
-        nat.sm_run_geometry(self._model, self._data, len(x), nat.as_double_ptr(x), nat.as_double_ptr(out),
-                            nat.as_int_ptr(status), geometry.ctypes.data_as(ctypes.c_void_p))
+        nat.sm_run_geometry(
+            self._model,
+            self._data,
+            len(x),
+            nat.as_double_ptr(x),
+            nat.as_double_ptr(out),
+            nat.as_int_ptr(status),
+            geometry.ctypes.data_as(ctypes.c_void_p),
+        )
         return out, status, geometry
 
     def muscles(self) -> pd.DataFrame:
         """The 38 muscle elements: the bodies of origin and insertion and the PCSA (cm^2)."""
         return pd.DataFrame(
-            [dict(muscle=name, origin_body=nat.BODIES[nat.sm_muscle_body(self._model, i, 0)],
-                  insertion_body=nat.BODIES[nat.sm_muscle_body(self._model, i, 1)],
-                  pcsa_cm2=nat.sm_muscle_pcsa(self._model, i) * 1e4) for i, name in enumerate(nat.MUSCLES)]
+            [
+                dict(
+                    muscle=name,
+                    origin_body=nat.BODIES[nat.sm_muscle_body(self._model, i, 0)],
+                    insertion_body=nat.BODIES[nat.sm_muscle_body(self._model, i, 1)],
+                    pcsa_cm2=nat.sm_muscle_pcsa(self._model, i) * 1e4,
+                )
+                for i, name in enumerate(nat.MUSCLES)
+            ]
         ).set_index("muscle")
 
     def frame_message(self, frame_inputs: np.ndarray) -> str:

@@ -37,8 +37,11 @@ def check_interval(time_s: np.ndarray, step: float, first_row: int = 0) -> None:
     bad = np.flatnonzero(np.abs(dt - step) > 0.01 * step)
     if len(bad):
         row = first_row + int(bad[0]) + 1
-        raise InputError(f"frames must be evenly spaced in time for filtering and differentiation (interval {step:g} s, "
-                         f"but row {row} differs): resample the task or analyse it statically", field="time_s")
+        raise InputError(
+            f"frames must be evenly spaced in time for filtering and differentiation (interval {step:g} s, "
+            f"but row {row} differs): resample the task or analyse it statically",
+            field="time_s",
+        )
 
 
 def butterworth(dt: float, cutoff_hz: float) -> tuple[np.ndarray, np.ndarray]:
@@ -47,8 +50,10 @@ def butterworth(dt: float, cutoff_hz: float) -> tuple[np.ndarray, np.ndarray]:
 
     nyquist = 0.5 / dt
     if not 0 < cutoff_hz < nyquist:
-        raise InputError(f"filter cut-off {cutoff_hz} Hz must lie between 0 and the Nyquist frequency {nyquist:g} Hz",
-                         field="filter_cutoff_hz")
+        raise InputError(
+            f"filter cut-off {cutoff_hz} Hz must lie between 0 and the Nyquist frequency {nyquist:g} Hz",
+            field="filter_cutoff_hz",
+        )
     return signal.butter(FILTER_ORDER, cutoff_hz / nyquist)
 
 
@@ -75,8 +80,8 @@ def central_differences(x: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarra
     xdd = np.zeros_like(x)
     if len(x) < 4:
         return xd, xdd
-    xd[1:-1] = (x[2:] - x[:-2]) / (2 * dt)                       # eq. 1
-    xdd[1:-1] = (x[2:] - 2 * x[1:-1] + x[:-2]) / dt**2            # eq. 2
+    xd[1:-1] = (x[2:] - x[:-2]) / (2 * dt)  # eq. 1
+    xdd[1:-1] = (x[2:] - 2 * x[1:-1] + x[:-2]) / dt**2  # eq. 2
     xd[0] = (-3 * x[0] + 4 * x[1] - x[2]) / (2 * dt)
     xd[-1] = (3 * x[-1] - 4 * x[-2] + x[-3]) / (2 * dt)
     xdd[0] = (2 * x[0] - 5 * x[1] + 4 * x[2] - x[3]) / dt**2
@@ -208,7 +213,7 @@ class PostureStream:
             self._forward, self._tail = x[:0], x[:0]
         forward, self._forward_state = signal.lfilter(b, a, x, axis=0, zi=self._forward_state)
         self._forward = np.concatenate([self._forward, forward])
-        self._tail = np.concatenate([self._tail, x])[-(FILTER_PAD + 1):]
+        self._tail = np.concatenate([self._tail, x])[-(FILTER_PAD + 1) :]
         if final:  # the true end: filtfilt's odd extension, and the backward pass from the extension's end
             end = 2 * self._tail[-1:] - self._tail[-2::-1]
             extension, _ = signal.lfilter(b, a, end, axis=0, zi=self._forward_state)

@@ -18,15 +18,15 @@ from __future__ import annotations
 import dataclasses
 import math
 import pathlib
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import pandas as pd
 
 from shoulder_fmu.batch import SubjectRun, TaskSpec, run_batch
-from shoulder_fmu.run_summary import MARGIN_TOLERANCE
 from shoulder_fmu.errors import InputError
 from shoulder_fmu.model import Options
+from shoulder_fmu.run_summary import MARGIN_TOLERANCE
 from shoulder_fmu.subject import PERCENTILES, Subject
 
 #: Standard normal score of the 95th percentile, scipy.stats.norm.ppf(0.95), as a literal: importing scipy.stats
@@ -44,8 +44,9 @@ def fit_shifted_lognormal(p5: float, p50: float, p95: float) -> tuple[float, flo
     (p50 - shift)^2 = (p95 - shift)(p5 - shift)."""
     skew = p95 + p5 - 2.0 * p50
     if skew <= 0:
-        raise InputError(f"percentiles {p5}, {p50}, {p95} are not right-skewed: a shifted lognormal does not fit",
-                         field="mass")
+        raise InputError(
+            f"percentiles {p5}, {p50}, {p95} are not right-skewed: a shifted lognormal does not fit", field="mass"
+        )
     shift = (p95 * p5 - p50 * p50) / skew
     mu = math.log(p50 - shift)
     sigma = math.log((p95 - shift) / (p50 - shift)) / Z95
@@ -96,7 +97,9 @@ def bmi_independent_correlation(stature: tuple[float, float], mass_percentiles: 
     return 2.0 * (sd / mean) / (math.log(p95 / p5) / (2.0 * Z95))
 
 
-def fitted_distribution(sex: str, strength_median: float | None = None, strength_cv: float = STRENGTH_CV) -> SexDistribution:
+def fitted_distribution(
+    sex: str, strength_median: float | None = None, strength_cv: float = STRENGTH_CV
+) -> SexDistribution:
     """The distribution of one sex fitted to the SPEC 4.1 percentiles (5th, 50th, 95th)."""
     letter = "M" if sex == "male" else "F"
     statures = [PERCENTILES[f"{p}{letter}"][1] for p in (5, 50, 95)]
@@ -107,8 +110,16 @@ def fitted_distribution(sex: str, strength_median: float | None = None, strength
         strength_median = 1.0 if sex == "male" else FEMALE_STRENGTH_RATIO
     if not 0 <= strength_cv < 2:
         raise InputError(f"{strength_cv:g}: expected a coefficient of variation in [0, 2)", field="strength_cv")
-    return SexDistribution(mean, sd, shift, mu, sigma, bmi_independent_correlation((mean, sd), tuple(masses)),
-                           strength_median, math.sqrt(math.log1p(strength_cv**2)))
+    return SexDistribution(
+        mean,
+        sd,
+        shift,
+        mu,
+        sigma,
+        bmi_independent_correlation((mean, sd), tuple(masses)),
+        strength_median,
+        math.sqrt(math.log1p(strength_cv**2)),
+    )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -120,14 +131,21 @@ class PopulationModel:
     female_share: float = 0.5
 
     @classmethod
-    def default(cls, female_share: float = 0.5, strength_cv: float = STRENGTH_CV,
-                female_strength_ratio: float = FEMALE_STRENGTH_RATIO) -> "PopulationModel":
+    def default(
+        cls,
+        female_share: float = 0.5,
+        strength_cv: float = STRENGTH_CV,
+        female_strength_ratio: float = FEMALE_STRENGTH_RATIO,
+    ) -> PopulationModel:
         if not 0 <= female_share <= 1:
             raise InputError(f"{female_share:g}: expected a share between 0 and 1", field="female_share")
         if not 0 < female_strength_ratio <= 10:
             raise InputError(f"{female_strength_ratio:g}: expected a positive ratio", field="female_strength_ratio")
-        return cls(fitted_distribution("male", 1.0, strength_cv),
-                   fitted_distribution("female", female_strength_ratio, strength_cv), female_share)
+        return cls(
+            fitted_distribution("male", 1.0, strength_cv),
+            fitted_distribution("female", female_strength_ratio, strength_cv),
+            female_share,
+        )
 
 
 def _sample_sex(d: SexDistribution, n: int, rng: np.random.Generator) -> np.ndarray:
@@ -154,8 +172,11 @@ def sample_population(n: int, seed: int | None = None, model: PopulationModel | 
     for sex, count, dist in (("female", n_female, model.female), ("male", n - n_female, model.male)):
         if count:
             values = _sample_sex(dist, count, rng)
-            parts.append(pd.DataFrame({"sex": sex, "stature_m": values[:, 0], "mass_kg": values[:, 1],
-                                       "strength_scale": values[:, 2]}))
+            parts.append(
+                pd.DataFrame(
+                    {"sex": sex, "stature_m": values[:, 0], "mass_kg": values[:, 1], "strength_scale": values[:, 2]}
+                )
+            )
     table = pd.concat(parts, ignore_index=True)
     width = len(str(n))
     table.insert(0, "worker", [f"w{i + 1:0{width}d}" for i in range(n)])
@@ -170,8 +191,10 @@ def fit_table(model: PopulationModel | None = None, sample: pd.DataFrame | None 
         letter = sex[0].upper()
         for p in (5, 50, 95):
             _, stature, mass = PERCENTILES[f"{p}{letter}"]
-            for quantity, target, fitted in (("stature_m", stature, dist.stature_quantile(p)),
-                                             ("mass_kg", mass, dist.mass_quantile(p))):
+            for quantity, target, fitted in (
+                ("stature_m", stature, dist.stature_quantile(p)),
+                ("mass_kg", mass, dist.mass_quantile(p)),
+            ):
                 row = {"sex": sex, "quantity": quantity, "percentile": p, "target": target, "fitted": fitted}
                 if sample is not None:
                     values = sample.loc[sample.sex == sex, quantity]
@@ -182,8 +205,12 @@ def fit_table(model: PopulationModel | None = None, sample: pd.DataFrame | None 
 
 def subject_runs(workers: pd.DataFrame) -> list[SubjectRun]:
     """The batch's subjects of a sampled population."""
-    return [SubjectRun(w.worker, Subject(float(w.stature_m), float(w.mass_kg), w.sex, name=w.worker), float(w.strength_scale))
-            for w in workers.itertuples()]
+    return [
+        SubjectRun(
+            w.worker, Subject(float(w.stature_m), float(w.mass_kg), w.sex, name=w.worker), float(w.strength_scale)
+        )
+        for w in workers.itertuples()
+    ]
 
 
 # --------------------------------------------------------------------------------------------------- capability
@@ -204,8 +231,12 @@ def clopper_pearson(k: int, n: int, confidence: float = 0.95) -> tuple[float, fl
 def is_capable(workers: pd.DataFrame, threshold_pct: float) -> pd.Series:
     """Per worker (rows of a batch index): every muscle below ``threshold_pct`` % of capacity at every frame,
     GH force inside the stability cone at every frame (margin >= -MARGIN_TOLERANCE), every frame solved."""
-    return ((workers.status == "ok") & (workers.peak_activation < threshold_pct / 100.0)
-            & (workers.min_stability_margin >= -MARGIN_TOLERANCE) & (workers.unsolved_frames == 0))
+    return (
+        (workers.status == "ok")
+        & (workers.peak_activation < threshold_pct / 100.0)
+        & (workers.min_stability_margin >= -MARGIN_TOLERANCE)
+        & (workers.unsolved_frames == 0)
+    )
 
 
 def shares(workers: pd.DataFrame, thresholds_pct: Sequence[float], confidence: float = 0.95) -> pd.DataFrame:
@@ -219,11 +250,21 @@ def shares(workers: pd.DataFrame, thresholds_pct: Sequence[float], confidence: f
                 continue
             k, n = int(is_capable(assessed, threshold).sum()), len(assessed)
             low, high = clopper_pearson(k, n, confidence)
-            rows.append({"threshold_pct": float(threshold), "group": group, "workers": n, "capable": k,
-                         "share": k / n if n else math.nan, "low": low, "high": high,
-                         "over_threshold": int((assessed.peak_activation >= threshold / 100.0).sum()),
-                         "outside_cone": int((assessed.min_stability_margin < -MARGIN_TOLERANCE).sum()),
-                         "unsolved": int((assessed.unsolved_frames > 0).sum()), "failed": len(part) - n})
+            rows.append(
+                {
+                    "threshold_pct": float(threshold),
+                    "group": group,
+                    "workers": n,
+                    "capable": k,
+                    "share": k / n if n else math.nan,
+                    "low": low,
+                    "high": high,
+                    "over_threshold": int((assessed.peak_activation >= threshold / 100.0).sum()),
+                    "outside_cone": int((assessed.min_stability_margin < -MARGIN_TOLERANCE).sum()),
+                    "unsolved": int((assessed.unsolved_frames > 0).sum()),
+                    "failed": len(part) - n,
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -239,12 +280,25 @@ class CapabilityResult:
     model: PopulationModel
 
 
-def capability(task: pd.DataFrame | str | pathlib.Path, population: int | pd.DataFrame = 1000,
-               thresholds_pct: float | Sequence[float] = 50.0, seed: int | None = None, options: Options | None = None,
-               model: PopulationModel | None = None, confidence: float = 0.95, *, output: str | pathlib.Path | None = None,
-               workers: int | None = None, scheduler: str | None = None, client=None, progress: bool = False,
-               format: str | None = None, side: str | None = None, mapping=None,
-               connect_timeout_s: float = 30.0) -> CapabilityResult:
+def capability(
+    task: pd.DataFrame | str | pathlib.Path,
+    population: int | pd.DataFrame = 1000,
+    thresholds_pct: float | Sequence[float] = 50.0,
+    seed: int | None = None,
+    options: Options | None = None,
+    model: PopulationModel | None = None,
+    confidence: float = 0.95,
+    *,
+    output: str | pathlib.Path | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    client=None,
+    progress: bool = False,
+    format: str | None = None,
+    side: str | None = None,
+    mapping=None,
+    connect_timeout_s: float = 30.0,
+) -> CapabilityResult:
     """Sample ``population`` workers (or take a table of ``sample_population``'s columns), run ``task`` (a task
     table or file) for each through ``run_batch`` and return the share capable per threshold (% of capacity).
 
@@ -263,11 +317,23 @@ def capability(task: pd.DataFrame | str | pathlib.Path, population: int | pd.Dat
     else:
         path = pathlib.Path(task)
         spec = TaskSpec(path.name, path=path, format=format, side=side, mapping=mapping)
-    result = run_batch([spec], subject_runs(sample), options, output, workers=workers, scheduler=scheduler, client=client,
-                       keep_tables=False, progress=progress, connect_timeout_s=connect_timeout_s)
+    result = run_batch(
+        [spec],
+        subject_runs(sample),
+        options,
+        output,
+        workers=workers,
+        scheduler=scheduler,
+        client=client,
+        keep_tables=False,
+        progress=progress,
+        connect_timeout_s=connect_timeout_s,
+    )
     index = result.index
     if (index.status != "ok").all():
         raise InputError(index.error.iloc[0])  # the task's own error line (file, line, field)
-    table = sample.merge(index.drop(columns=["sex", "stature_m", "mass_kg", "strength_scale"]).rename(
-        columns={"subject": "worker"}), on="worker")
+    table = sample.merge(
+        index.drop(columns=["sex", "stature_m", "mass_kg", "strength_scale"]).rename(columns={"subject": "worker"}),
+        on="worker",
+    )
     return CapabilityResult(table, shares(table, thresholds, confidence), confidence, seed, model)

@@ -24,8 +24,12 @@ _GRIP = [i for i, r in enumerate(nat.OUTPUTS) if r["name"] == "grip_position_x"]
 
 def _posture_row(plane, elevation, axial, elbow) -> dict:
     row = dict.fromkeys(INPUT_COLUMNS, 0.0)
-    row.update(shoulder_plane_of_elevation_deg=np.degrees(plane), shoulder_elevation_deg=np.degrees(elevation),
-               shoulder_axial_rotation_deg=np.degrees(axial), elbow_flexion_deg=np.degrees(elbow))
+    row.update(
+        shoulder_plane_of_elevation_deg=np.degrees(plane),
+        shoulder_elevation_deg=np.degrees(elevation),
+        shoulder_axial_rotation_deg=np.degrees(axial),
+        elbow_flexion_deg=np.degrees(elbow),
+    )
     return row
 
 
@@ -60,7 +64,9 @@ def _elbow_on_circle(gh: np.ndarray, u: np.ndarray, along: float, radius: float)
             phi = phase  # no point clears the shoulder: the most lateral one
         else:
             half = float(np.arccos(np.clip(C / R, -1.0, 1.0)))
-            phi = min(((phase + k * half + np.pi) % (2 * np.pi) - np.pi for k in (1, -1)), key=abs)  # nearest the lowest
+            phi = min(
+                ((phase + k * half + np.pi) % (2 * np.pi) - np.pi for k in (1, -1)), key=abs
+            )  # nearest the lowest
     return centre + radius * (np.cos(phi) * a + np.sin(phi) * b)
 
 
@@ -84,18 +90,25 @@ def reach_posture(subject: Subject, grip_global_m, side: str = "right", toleranc
         to_target = target * mirror - gh
         d = float(np.linalg.norm(to_target))
         if not (abs(upper - lower) < d < upper + lower):
-            raise InputError(f"the grip point {target.round(3).tolist()} m is {d:.3f} m from the shoulder, outside the "
-                             f"arm's reach {abs(upper - lower):.3f}-{upper + lower:.3f} m", field="hand position")
+            raise InputError(
+                f"the grip point {target.round(3).tolist()} m is {d:.3f} m from the shoulder, outside the "
+                f"arm's reach {abs(upper - lower):.3f}-{upper + lower:.3f} m",
+                field="hand position",
+            )
         u = to_target / d
         cos_shoulder = (upper**2 + d**2 - lower**2) / (2 * upper * d)
         elbow_flexion = np.pi - np.arccos((upper**2 + lower**2 - d**2) / (2 * upper * lower))
         elbow = _elbow_on_circle(gh, u, upper * cos_shoulder, upper * np.sqrt(1 - cos_shoulder**2))
-        plane, elevation, axial, _ = humerothoracic_from_vectors(elbow - gh, target * mirror - elbow, thorax_matrix(0, 0, 0))
+        plane, elevation, axial, _ = humerothoracic_from_vectors(
+            elbow - gh, target * mirror - elbow, thorax_matrix(0, 0, 0)
+        )
         row = _posture_row(plane, elevation, axial, elbow_flexion)
     raise InputError("posture prediction did not converge", field="hand position")
 
 
-def load_holding_task(subject: Subject, loads_N=(0, 20, 40, 60, 80, 100), grip_global_m=(0.20, 0.235, 1.10)) -> pd.DataFrame:
+def load_holding_task(
+    subject: Subject, loads_N=(0, 20, 40, 60, 80, 100), grip_global_m=(0.20, 0.235, 1.10)
+) -> pd.DataFrame:
     """The seed's load-holding task (2.5.1, SPEC 7.1): the hand 23.5 cm forward, 110 cm up and 20 cm right of
     the point between the feet, holding a downward load of 0 to 100 N; one static frame per load."""
     posture = reach_posture(subject, grip_global_m)
@@ -111,5 +124,7 @@ def joint_locations_from_task(task: pd.DataFrame, subject: Subject, side: str) -
     inputs[:, : nat.NIN] = posture_and_load(task)
     out, _ = model.run(inputs)
     names = [r["name"] for r in nat.OUTPUTS]
-    return {joint: out[:, names.index(f"{joint}_position_x"): names.index(f"{joint}_position_x") + 3]
-            for joint in ("gh", "elbow", "wrist", "grip")}
+    return {
+        joint: out[:, names.index(f"{joint}_position_x") : names.index(f"{joint}_position_x") + 3]
+        for joint in ("gh", "elbow", "wrist", "grip")
+    }

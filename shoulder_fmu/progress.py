@@ -11,8 +11,15 @@ class Progress:
     """A bar redrawn in place on a terminal, a line every few seconds otherwise (logs); ``enabled=False``
     prints nothing. Counts ``unit`` (runs, frames): done of ``total``, the rate and the time left."""
 
-    def __init__(self, total: int, label: str = "batch", stream=None, enabled: bool = True, every_s: float = 5.0,
-                 unit: str = "runs"):
+    def __init__(
+        self,
+        total: int,
+        label: str = "batch",
+        stream=None,
+        enabled: bool = True,
+        every_s: float = 5.0,
+        unit: str = "runs",
+    ):
         self.total, self.label, self.enabled, self.unit = total, label, enabled, unit
         self.stream = stream or sys.stderr
         self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
@@ -56,8 +63,10 @@ class Progress:
         eta = f", {left:.0f} s left" if self.done < self.total and math.isfinite(left) else ""
         failed = f", {self.failed} failed" if self.failed else ""
         speed = f"{rate:,.0f}" if rate >= 100 else f"{rate:.1f}"
-        return (f"{self.label} [{bar:24s}] {self.done:,}/{self.total:,} {self.unit} ({100 * share:.0f} %){failed}, "
-                f"{speed} {self.unit}/s{eta}")
+        return (
+            f"{self.label} [{bar:24s}] {self.done:,}/{self.total:,} {self.unit} ({100 * share:.0f} %){failed}, "
+            f"{speed} {self.unit}/s{eta}"
+        )
 
     def _draw(self, now: float) -> None:
         if self.tty:

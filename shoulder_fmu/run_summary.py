@@ -67,14 +67,23 @@ class RunSummary:
         starts = beyond[np.r_[True, np.diff(beyond) > 1]] if len(beyond) else beyond
         ends = beyond[np.r_[np.diff(beyond) > 1, True]] if len(beyond) else beyond
         return cls(
-            frames=len(outputs), first_time_s=float(times[0]), last_time_s=float(times[-1]),
-            exceeded=tuple((int(a) + first_frame, int(b) + first_frame, float(times[a]), float(times[b]))
-                           for a, b in zip(starts, ends)),
+            frames=len(outputs),
+            first_time_s=float(times[0]),
+            last_time_s=float(times[-1]),
+            exceeded=tuple(
+                (int(a) + first_frame, int(b) + first_frame, float(times[a]), float(times[b]))
+                for a, b in zip(starts, ends)
+            ),
             unsolved=int(np.count_nonzero(outputs[:, _COLUMN["solver_status"]] != 0)),
-            peak_activation=float(activations[frame, muscle]), peak_muscle=nat.MUSCLES[muscle],
-            peak_time_s=float(times[frame]), max_gh_force_N=float(gh[g]), max_gh_time_s=float(times[g]),
-            min_stability_margin=float(margin[m]), min_margin_time_s=float(times[m]),
-            max_equilibrium_residual_N=float(outputs[:, _COLUMN["equilibrium_residual_N"]].max()))
+            peak_activation=float(activations[frame, muscle]),
+            peak_muscle=nat.MUSCLES[muscle],
+            peak_time_s=float(times[frame]),
+            max_gh_force_N=float(gh[g]),
+            max_gh_time_s=float(times[g]),
+            min_stability_margin=float(margin[m]),
+            min_margin_time_s=float(times[m]),
+            max_equilibrium_residual_N=float(outputs[:, _COLUMN["equilibrium_residual_N"]].max()),
+        )
 
     @classmethod
     def of_table(cls, result: pd.DataFrame, first_frame: int = 0) -> RunSummary:
@@ -99,12 +108,20 @@ class RunSummary:
         gh = self if self.max_gh_force_N >= later.max_gh_force_N else later
         margin = self if self.min_stability_margin <= later.min_stability_margin else later
         return RunSummary(
-            frames=self.frames + later.frames, first_time_s=self.first_time_s, last_time_s=later.last_time_s,
-            exceeded=tuple(exceeded), unsolved=self.unsolved + later.unsolved,
-            peak_activation=peak.peak_activation, peak_muscle=peak.peak_muscle, peak_time_s=peak.peak_time_s,
-            max_gh_force_N=gh.max_gh_force_N, max_gh_time_s=gh.max_gh_time_s,
-            min_stability_margin=margin.min_stability_margin, min_margin_time_s=margin.min_margin_time_s,
-            max_equilibrium_residual_N=max(self.max_equilibrium_residual_N, later.max_equilibrium_residual_N))
+            frames=self.frames + later.frames,
+            first_time_s=self.first_time_s,
+            last_time_s=later.last_time_s,
+            exceeded=tuple(exceeded),
+            unsolved=self.unsolved + later.unsolved,
+            peak_activation=peak.peak_activation,
+            peak_muscle=peak.peak_muscle,
+            peak_time_s=peak.peak_time_s,
+            max_gh_force_N=gh.max_gh_force_N,
+            max_gh_time_s=gh.max_gh_time_s,
+            min_stability_margin=margin.min_stability_margin,
+            min_margin_time_s=margin.min_margin_time_s,
+            max_equilibrium_residual_N=max(self.max_equilibrium_residual_N, later.max_equilibrium_residual_N),
+        )
 
     @property
     def exceeded_frames(self) -> int:
@@ -112,22 +129,27 @@ class RunSummary:
 
     def exceeded_where(self) -> str:
         """'t = 4.00-5.00 s (frames 4-5), t = 7.00 s (frame 7)' for the first SHOWN_RANGES ranges."""
-        parts = [f"t = {a_t:.2f} s (frame {a})" if a == b else f"t = {a_t:.2f}–{b_t:.2f} s (frames {a}–{b})"
-                 for a, b, a_t, b_t in self.exceeded[:SHOWN_RANGES]]
+        parts = [
+            f"t = {a_t:.2f} s (frame {a})" if a == b else f"t = {a_t:.2f}–{b_t:.2f} s (frames {a}–{b})"
+            for a, b, a_t, b_t in self.exceeded[:SHOWN_RANGES]
+        ]
         more = len(self.exceeded) - SHOWN_RANGES
         return ", ".join(parts) + (f" and {more} more ranges" if more > 0 else "")
 
     def lines(self) -> list[str]:
         """The summary as lines for the terminal."""
         inside = self.min_stability_margin >= -MARGIN_TOLERANCE
-        lines = [f"frames analysed: {self.frames} (t = {self.first_time_s:.2f}–{self.last_time_s:.2f} s)",
-                 f"beyond the worker's capacity: {self.exceeded_frames} of {self.frames} frames, {self.exceeded_where()}"
-                 if self.exceeded else "beyond the worker's capacity: no frame",
-                 f"most loaded muscle: {display_name(self.peak_muscle)}, {100 * self.peak_activation:.1f} % of "
-                 f"capacity at t = {self.peak_time_s:.2f} s",
-                 f"peak GH contact force: {self.max_gh_force_N:.0f} N at t = {self.max_gh_time_s:.2f} s",
-                 f"lowest GH stability margin: {self.min_stability_margin:.2f} at t = {self.min_margin_time_s:.2f} s "
-                 + ("(inside the stability cone)" if inside else "(OUTSIDE the stability cone: dislocation risk)")]
+        lines = [
+            f"frames analysed: {self.frames} (t = {self.first_time_s:.2f}–{self.last_time_s:.2f} s)",
+            f"beyond the worker's capacity: {self.exceeded_frames} of {self.frames} frames, {self.exceeded_where()}"
+            if self.exceeded
+            else "beyond the worker's capacity: no frame",
+            f"most loaded muscle: {display_name(self.peak_muscle)}, {100 * self.peak_activation:.1f} % of "
+            f"capacity at t = {self.peak_time_s:.2f} s",
+            f"peak GH contact force: {self.max_gh_force_N:.0f} N at t = {self.max_gh_time_s:.2f} s",
+            f"lowest GH stability margin: {self.min_stability_margin:.2f} at t = {self.min_margin_time_s:.2f} s "
+            + ("(inside the stability cone)" if inside else "(OUTSIDE the stability cone: dislocation risk)"),
+        ]
         if self.unsolved:
             lines.append(f"frames where the solver did not converge: {self.unsolved} (solver_status column)")
         return lines
@@ -136,9 +158,11 @@ class RunSummary:
         """What must not pass unnoticed: frames beyond capacity (their forces exceed the muscles' maxima)."""
         if not self.exceeded:
             return []
-        return [f"{self.exceeded_frames} of {self.frames} frames beyond the worker's capacity, {self.exceeded_where()}:"
-                " solved without the muscles' force limits, so activations there exceed 100 % (capacity_exceeded "
-                "column)"]
+        return [
+            f"{self.exceeded_frames} of {self.frames} frames beyond the worker's capacity, {self.exceeded_where()}:"
+            " solved without the muscles' force limits, so activations there exceed 100 % (capacity_exceeded "
+            "column)"
+        ]
 
 
 def batch_lines(index: pd.DataFrame) -> list[str]:
@@ -154,19 +178,25 @@ def batch_lines(index: pd.DataFrame) -> list[str]:
     beyond = ok[ok.capacity_exceeded_frames > 0]
     lines = [f"frames analysed: {int(ok.frames.sum())} in {len(ok)} runs"]
     if len(beyond):
-        shown = ", ".join(f"{run(r)} ({r.capacity_exceeded_frames} of {r.frames} frames)"
-                          for r in beyond.head(SHOWN_RANGES).itertuples())
+        shown = ", ".join(
+            f"{run(r)} ({r.capacity_exceeded_frames} of {r.frames} frames)"
+            for r in beyond.head(SHOWN_RANGES).itertuples()
+        )
         more = len(beyond) - SHOWN_RANGES
-        lines.append(f"runs beyond the worker's capacity: {len(beyond)} of {len(ok)}: {shown}"
-                     + (f" and {more} more (index capacity_exceeded_frames)" if more > 0 else ""))
+        lines.append(
+            f"runs beyond the worker's capacity: {len(beyond)} of {len(ok)}: {shown}"
+            + (f" and {more} more (index capacity_exceeded_frames)" if more > 0 else "")
+        )
     else:
         lines.append("runs beyond the worker's capacity: none")
     peak = ok.loc[ok.peak_activation.idxmax()]
     gh = ok.loc[ok.max_gh_force_N.idxmax()]
     margin = ok.loc[ok.min_stability_margin.idxmin()]
-    lines += [f"most loaded muscle: {display_name(peak.peak_muscle)}, {100 * peak.peak_activation:.1f} % of capacity "
-              f"({run(peak)}, t = {peak.peak_time_s:.2f} s)",
-              f"peak GH contact force: {gh.max_gh_force_N:.0f} N ({run(gh)})",
-              f"lowest GH stability margin: {margin.min_stability_margin:.2f} ({run(margin)}"
-              + (")" if margin.min_stability_margin >= -MARGIN_TOLERANCE else "; OUTSIDE the stability cone)")]
+    lines += [
+        f"most loaded muscle: {display_name(peak.peak_muscle)}, {100 * peak.peak_activation:.1f} % of capacity "
+        f"({run(peak)}, t = {peak.peak_time_s:.2f} s)",
+        f"peak GH contact force: {gh.max_gh_force_N:.0f} N ({run(gh)})",
+        f"lowest GH stability margin: {margin.min_stability_margin:.2f} ({run(margin)}"
+        + (")" if margin.min_stability_margin >= -MARGIN_TOLERANCE else "; OUTSIDE the stability cone)"),
+    ]
     return lines

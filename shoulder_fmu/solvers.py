@@ -90,8 +90,17 @@ def _native_call(problem: Problem, max_iter: int | None = None) -> tuple[np.ndar
     m, n = problem.A.shape
     ptr = _native.as_double_ptr
     _native.sm_ipm_solve(
-        work.ctypes.data_as(ctypes.c_void_p), ctypes.byref(settings), n, m, ptr(problem.A), ptr(problem.b),
-        ptr(problem.w), ptr(problem.lo), ptr(problem.hi), ptr(x), ctypes.byref(info),
+        work.ctypes.data_as(ctypes.c_void_p),
+        ctypes.byref(settings),
+        n,
+        m,
+        ptr(problem.A),
+        ptr(problem.b),
+        ptr(problem.w),
+        ptr(problem.lo),
+        ptr(problem.hi),
+        ptr(x),
+        ctypes.byref(info),
     )
     if info.status == 4:
         raise InputError(info.message.decode(), source="solver problem")
@@ -109,15 +118,23 @@ def solve(problem: Problem, backend: str = "native") -> Solution:
         raise InputError(f"unknown solver backend {backend!r}: expected one of {', '.join(BACKENDS)}", field="backend")
     if backend == "native":
         x, info = _native_call(problem)
-        return Solution(x, info.objective, _native.IPM_STATUS_NAMES[info.status], info.iterations, info.residual,
-                        info.message.decode())
+        return Solution(
+            x,
+            info.objective,
+            _native.IPM_STATUS_NAMES[info.status],
+            info.iterations,
+            info.residual,
+            info.message.decode(),
+        )
     check(problem)
     return _solve_osqp(problem) if backend == "osqp" else _solve_cvxpy(problem)
 
 
 def _finish(problem: Problem, x: np.ndarray, status: str, iterations: int, message: str = "") -> Solution:
     x = np.where(np.isfinite(x), x, 0.0)
-    return Solution(x, float(problem.w @ x**3), status, iterations, float(np.linalg.norm(problem.A @ x - problem.b)), message)
+    return Solution(
+        x, float(problem.w @ x**3), status, iterations, float(np.linalg.norm(problem.A @ x - problem.b)), message
+    )
 
 
 def _scales(problem: Problem) -> tuple[float, float]:
@@ -160,8 +177,19 @@ def _solve_osqp(problem: Problem, max_qps: int = 60) -> Solution:
     # ADMM itself to 1e-10 takes it tens of thousands of iterations on the model's frames (their costs span
     # five orders of magnitude), so it runs to a loose tolerance, and to the tight one from the first QP whose
     # solution did not polish or gave no descent (an imprecise active set).
-    qp.setup(sp.triu(P, format="csc"), q, constraints, lower, upper, verbose=False, eps_abs=ADMM_TOLERANCE,
-             eps_rel=ADMM_TOLERANCE, polishing=True, warm_starting=True, max_iter=50000)
+    qp.setup(
+        sp.triu(P, format="csc"),
+        q,
+        constraints,
+        lower,
+        upper,
+        verbose=False,
+        eps_abs=ADMM_TOLERANCE,
+        eps_rel=ADMM_TOLERANCE,
+        polishing=True,
+        warm_starting=True,
+        max_iter=50000,
+    )
     feasible_start, tight = False, False
     for k in range(1, max_qps + 1):
         result = qp.solve(raise_error=False)  # statuses are mapped below
@@ -231,8 +259,13 @@ def _solve_cvxpy(problem: Problem) -> Solution:
             cvx.solve(solver=cp.CLARABEL, tol_gap_abs=1e-12, tol_gap_rel=1e-10, tol_feas=1e-10, max_iter=200)
     except cp.error.SolverError as error:
         return _finish(problem, np.zeros(A.shape[1]), "numerical", 0, str(error))
-    status = {cp.OPTIMAL: "converged", cp.OPTIMAL_INACCURATE: "inaccurate", cp.INFEASIBLE: "infeasible",
-              cp.INFEASIBLE_INACCURATE: "infeasible", cp.USER_LIMIT: "max_iter"}.get(cvx.status, "numerical")
+    status = {
+        cp.OPTIMAL: "converged",
+        cp.OPTIMAL_INACCURATE: "inaccurate",
+        cp.INFEASIBLE: "infeasible",
+        cp.INFEASIBLE_INACCURATE: "infeasible",
+        cp.USER_LIMIT: "max_iter",
+    }.get(cvx.status, "numerical")
     value = x.value if x.value is not None else np.zeros(A.shape[1])
     return _finish(problem, value * tau, status, cvx.solver_stats.num_iters or 0, cvx.status)
 
@@ -251,8 +284,15 @@ CONE_RATIOS = np.array(_native.DISLOCATION_RATIOS)
 # scapula->humerus (13: rotator cuff, deltoids, teres, coracobrachialis), thorax->humerus (latissimus,
 # pectoralis major II...), clavicle->humerus, thorax->scapula (trapezius II-IV, rhomboids, serratus...),
 # thorax->clavicle (trapezius I, subclavius, sternocleidomastoid).
-_MUSCLE_KINDS = [("scapula", "forearm")] * 3 + [("humerus", "forearm")] * 4 + [("scapula", "humerus")] * 13 + \
-    [("thorax", "humerus")] * 4 + [("clavicle", "humerus")] * 2 + [("thorax", "scapula")] * 9 + [("thorax", "clavicle")] * 3
+_MUSCLE_KINDS = (
+    [("scapula", "forearm")] * 3
+    + [("humerus", "forearm")] * 4
+    + [("scapula", "humerus")] * 13
+    + [("thorax", "humerus")] * 4
+    + [("clavicle", "humerus")] * 2
+    + [("thorax", "scapula")] * 9
+    + [("thorax", "clavicle")] * 3
+)
 _BODY_ROWS = {"humerus": ROW_ARM, "forearm": ROW_ARM, "scapula": ROW_SCAPULA, "clavicle": ROW_CLAVICLE}
 
 
@@ -268,8 +308,8 @@ def _lever(rng):
 
 def _load(A, col, row, force, lever):
     """Puts a force acting at `lever` from the body's joint into the body's six equilibrium rows."""
-    A[row:row + 3, col] += force
-    A[row + 3:row + 6, col] += np.cross(lever, force)
+    A[row : row + 3, col] += force
+    A[row + 3 : row + 6, col] += np.cross(lever, force)
 
 
 def random_shoulder_problem(rng: np.random.Generator, activity: float = 0.3, stability: float = 1.0) -> Problem:
@@ -312,14 +352,16 @@ def random_shoulder_problem(rng: np.random.Generator, activity: float = 0.3, sta
     superior /= np.linalg.norm(superior)
     anterior = np.cross(outward, superior)
     angles = np.deg2rad(np.arange(0, 360, 45))
-    edges = -outward + stability * CONE_RATIOS[:, None] * (np.cos(angles)[:, None] * superior + np.sin(angles)[:, None] * anterior)
-    A[ROW_STABILITY:ROW_STABILITY + 3, COL_GH:COL_GH + 3] = -np.eye(3)
-    A[ROW_STABILITY:ROW_STABILITY + 3, COL_CONE:COL_CONE + 8] = -edges.T
+    edges = -outward + stability * CONE_RATIOS[:, None] * (
+        np.cos(angles)[:, None] * superior + np.sin(angles)[:, None] * anterior
+    )
+    A[ROW_STABILITY : ROW_STABILITY + 3, COL_GH : COL_GH + 3] = -np.eye(3)
+    A[ROW_STABILITY : ROW_STABILITY + 3, COL_CONE : COL_CONE + 8] = -edges.T
 
     lo = np.zeros(n)
     hi = np.full(n, np.inf)
     hi[:N_MUSCLES] = strength
-    hi[COL_LIGAMENT:COL_LIGAMENT + N_LIGAMENTS] = 0.0  # ligaments inactive (SPEC 4.2)
+    hi[COL_LIGAMENT : COL_LIGAMENT + N_LIGAMENTS] = 0.0  # ligaments inactive (SPEC 4.2)
     lo[COL_SC:COL_ST] = -np.inf  # joint contact components are free
     w = np.zeros(n)
     w[:N_MUSCLES] = pcsa**-3.0
@@ -328,7 +370,7 @@ def random_shoulder_problem(rng: np.random.Generator, activity: float = 0.3, sta
     active = rng.random(N_MUSCLES) < 0.6
     x[:N_MUSCLES] = np.where(active, rng.uniform(0.0, activity, N_MUSCLES) * strength, 0.0)
     x[COL_SC:COL_GH] = rng.normal(0.0, 200.0, 6)
-    x[COL_ST:COL_ST + 2] = rng.uniform(0.0, 100.0, 2)
+    x[COL_ST : COL_ST + 2] = rng.uniform(0.0, 100.0, 2)
     x[COL_CONE:] = rng.uniform(0.0, 100.0, 8)
-    x[COL_GH:COL_GH + 3] = -(edges.T @ x[COL_CONE:])
+    x[COL_GH : COL_GH + 3] = -(edges.T @ x[COL_CONE:])
     return Problem(A, A @ x, w, lo, hi)

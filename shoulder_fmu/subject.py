@@ -40,7 +40,7 @@ class Subject:
                 raise InputError(f"{value!r} is not a finite number", field=field)
 
     @classmethod
-    def percentile(cls, code: str) -> "Subject":
+    def percentile(cls, code: str) -> Subject:
         """A 3DSSPP population percentile: one of 5M, 50M, 95M, 5F, 50F, 95F."""
         key = code.strip().upper()
         if key not in PERCENTILES:

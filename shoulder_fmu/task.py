@@ -9,7 +9,7 @@ import itertools
 import pathlib
 import re
 import warnings
-from typing import Iterable, Iterator
+from collections.abc import Iterable, Iterator
 
 import numpy as np
 import pandas as pd
@@ -34,8 +34,18 @@ TRUNK_COLUMNS = ("trunk_flexion_deg", "trunk_lateral_bend_deg", "trunk_axial_rot
 #: (ESTIMATE, docs/conventions.md): flexion range and largest lateral bend, degrees.
 TRUSTED_TRUNK_FLEXION_DEG, TRUSTED_TRUNK_BEND_DEG = (-30.0, 90.0), 45.0
 #: Units a column name may end in: those of the core's tables, time's, and others people write instead.
-_UNITS = {suffix.removeprefix("_") for suffix in nat.UNIT_SUFFIXES} | {"s", "rad", "lb", "lbf", "kgf", "in", "ft", "cm",
-                                                                       "mm", "ms"}
+_UNITS = {suffix.removeprefix("_") for suffix in nat.UNIT_SUFFIXES} | {
+    "s",
+    "rad",
+    "lb",
+    "lbf",
+    "kgf",
+    "in",
+    "ft",
+    "cm",
+    "mm",
+    "ms",
+}
 _UNIT_SUFFIX = re.compile(f"_({'|'.join(sorted(_UNITS))})$")
 
 
@@ -62,9 +72,13 @@ def unknown_column_message(name: str, columns=TASK_COLUMNS, expected: str | None
     guess = nearest_column(name, columns)
     if guess is None:
         return f"unknown column: expected {expected or 'one of ' + ', '.join(columns)}"
-    why = (" (names are case-sensitive)" if guess.lower() == name.lower() else
-           " (units are part of the name and fixed: deg, N, N m, s)" if _stem(guess).lower() == _stem(name).lower()
-           else "")
+    why = (
+        " (names are case-sensitive)"
+        if guess.lower() == name.lower()
+        else " (units are part of the name and fixed: deg, N, N m, s)"
+        if _stem(guess).lower() == _stem(name).lower()
+        else ""
+    )
     return f"unknown column: did you mean {guess!r}?{why}"
 
 
@@ -83,8 +97,12 @@ def check_unique_columns(names, source: str, line: int | None = None) -> None:
     twice = duplicate_columns(names)
     if twice:
         name, first, second = twice
-        raise InputError(f"the column is given twice (columns {first} and {second}): expected each column once",
-                         source=source, line=line, field=name)
+        raise InputError(
+            f"the column is given twice (columns {first} and {second}): expected each column once",
+            source=source,
+            line=line,
+            field=name,
+        )
 
 
 def _csv_header(path: pathlib.Path) -> tuple[list[str], int]:
@@ -105,7 +123,9 @@ def read_task(path: str | pathlib.Path, ignore_extra_columns: bool = False) -> p
     return validated[0] if len(validated) == 1 else pd.concat(validated, ignore_index=True)
 
 
-def read_task_parts(path: str | pathlib.Path, rows: int | None = None) -> tuple[Iterator[pd.DataFrame], int, int | None]:
+def read_task_parts(
+    path: str | pathlib.Path, rows: int | None = None
+) -> tuple[Iterator[pd.DataFrame], int, int | None]:
     """A CSV or Parquet task table ``rows`` (default PART_ROWS) rows at a time (docs/streaming.md): the parts (not
     validated yet: ``validate_chunks``), the number of rows (of a CSV file, the lines after the header) and the
     line number of the header (for error lines; None for Parquet)."""
@@ -131,8 +151,9 @@ def read_task_parts(path: str | pathlib.Path, rows: int | None = None) -> tuple[
 
 
 def _unreadable(path: pathlib.Path, exc: Exception) -> InputError:
-    return InputError(f"cannot be read as a task table ({exc.__class__.__name__}: {str(exc).splitlines()[0]})",
-                      source=str(path))
+    return InputError(
+        f"cannot be read as a task table ({exc.__class__.__name__}: {str(exc).splitlines()[0]})", source=str(path)
+    )
 
 
 def _parquet_parts(path: pathlib.Path, table, rows: int) -> Iterator[pd.DataFrame]:
@@ -170,8 +191,13 @@ def _csv_parts(path: pathlib.Path, rows: int) -> Iterator[pd.DataFrame]:
         raise _unreadable(path, exc) from None
 
 
-def validate_task(table: pd.DataFrame, source: str = "task", header_lines: int | None = None,
-                  first_row: int = 0, ignore_extra_columns: bool = False) -> pd.DataFrame:
+def validate_task(
+    table: pd.DataFrame,
+    source: str = "task",
+    header_lines: int | None = None,
+    first_row: int = 0,
+    ignore_extra_columns: bool = False,
+) -> pd.DataFrame:
     """Check a task table and return it with numeric columns, the optional ones filled with 0 (the girdle
     columns only when given, all five).
 
@@ -187,21 +213,32 @@ def validate_task(table: pd.DataFrame, source: str = "task", header_lines: int |
     check_unique_columns(list(table.columns), source, header_lines)
     unknown = [c for c in table.columns if c not in TASK_COLUMNS]
     if unknown and not ignore_extra_columns:
-        raise InputError(f"{unknown_column_message(unknown[0])} ({IGNORE_EXTRA_HINT})", source=source,
-                         line=header_lines, field=unknown[0])
+        raise InputError(
+            f"{unknown_column_message(unknown[0])} ({IGNORE_EXTRA_HINT})",
+            source=source,
+            line=header_lines,
+            field=unknown[0],
+        )
     if unknown:
         # stacklevel 1: where a warning is issued is its kind (validate_chunks keeps one of each kind)
-        warnings.warn(f"{source}: column(s) {', '.join(unknown)} are not task columns: left out", InputWarning,
-                      stacklevel=1)
+        warnings.warn(
+            f"{source}: column(s) {', '.join(unknown)} are not task columns: left out", InputWarning, stacklevel=1
+        )
     missing = [c for c in REQUIRED_COLUMNS if c not in table.columns]
     if missing:
-        raise InputError(f"missing column(s) {', '.join(missing)}: a task needs at least the humerothoracic plane of "
-                         f"elevation and elevation (columns: {', '.join(INPUT_COLUMNS)})", source=source)
+        raise InputError(
+            f"missing column(s) {', '.join(missing)}: a task needs at least the humerothoracic plane of "
+            f"elevation and elevation (columns: {', '.join(INPUT_COLUMNS)})",
+            source=source,
+        )
     girdle = [c for c in GIRDLE_COLUMNS if c in table.columns]
     if girdle and len(girdle) < len(GIRDLE_COLUMNS):
         absent = [c for c in GIRDLE_COLUMNS if c not in girdle]
-        raise InputError(f"measured girdle angles are given all five or none: {', '.join(absent)} missing",
-                         source=source, field=girdle[0])
+        raise InputError(
+            f"measured girdle angles are given all five or none: {', '.join(absent)} missing",
+            source=source,
+            field=girdle[0],
+        )
     if TIME_COLUMN not in table.columns and len(table) > 1:
         raise InputError(f"a task with {len(table)} rows needs a {TIME_COLUMN} column", source=source)
 
@@ -235,11 +272,17 @@ def validate_task(table: pd.DataFrame, source: str = "task", header_lines: int |
     if SIDE_COLUMN in table.columns:
         sides = {str(s).strip().lower() for s in table[SIDE_COLUMN]}
         if not sides <= set(nat.SIDES):
-            raise InputError(f"values {sorted(sides - set(nat.SIDES))}: expected {' or '.join(map(repr, nat.SIDES))}",
-                             source=source, field=SIDE_COLUMN)
+            raise InputError(
+                f"values {sorted(sides - set(nat.SIDES))}: expected {' or '.join(map(repr, nat.SIDES))}",
+                source=source,
+                field=SIDE_COLUMN,
+            )
         if len(sides) > 1:
-            raise InputError("both sides in one task: analyse the right and the left arm as two tasks", source=source,
-                             field=SIDE_COLUMN)
+            raise InputError(
+                "both sides in one task: analyse the right and the left arm as two tasks",
+                source=source,
+                field=SIDE_COLUMN,
+            )
         out[SIDE_COLUMN] = sides.pop()
     return out
 
@@ -260,8 +303,12 @@ def checked_task(task: pd.DataFrame, source: str = "task") -> ValidatedTask:
     return task if isinstance(task, ValidatedTask) else ValidatedTask(validate_task(task, source=source))
 
 
-def validate_chunks(chunks: Iterable[pd.DataFrame], source: str = "task", header_lines: int | None = None,
-                    ignore_extra_columns: bool = False) -> Iterator[pd.DataFrame]:
+def validate_chunks(
+    chunks: Iterable[pd.DataFrame],
+    source: str = "task",
+    header_lines: int | None = None,
+    ignore_extra_columns: bool = False,
+) -> Iterator[pd.DataFrame]:
     """``validate_task`` for a task table that comes in consecutive parts (a long recording read a part at a
     time): each part validated as it comes, errors naming the row (or line) in the whole table, time increasing
     across parts too and one side throughout. Each kind of warning is given once, for the first part that has it.
@@ -270,8 +317,11 @@ def validate_chunks(chunks: Iterable[pd.DataFrame], source: str = "task", header
     for chunk in chunks:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            part = chunk if isinstance(chunk, ValidatedTask) else validate_task(chunk, source, header_lines,
-                                                                                 first_row, ignore_extra_columns)
+            part = (
+                chunk
+                if isinstance(chunk, ValidatedTask)
+                else validate_task(chunk, source, header_lines, first_row, ignore_extra_columns)
+            )
         for w in caught:
             if (w.filename, w.lineno) not in warned:  # the call that warns: one kind of warning
                 warned.add((w.filename, w.lineno))
@@ -280,8 +330,9 @@ def validate_chunks(chunks: Iterable[pd.DataFrame], source: str = "task", header
         if last_time is not None and part[TIME_COLUMN].iloc[0] <= last_time:
             raise InputError("time must increase from row to row", field=TIME_COLUMN, **row)
         if first_row and task_side(part) != side:
-            raise InputError("both sides in one task: analyse the right and the left arm as two tasks", field=SIDE_COLUMN,
-                             **row)
+            raise InputError(
+                "both sides in one task: analyse the right and the left arm as two tasks", field=SIDE_COLUMN, **row
+            )
         first_row, last_time, side = first_row + len(part), part[TIME_COLUMN].iloc[-1], task_side(part)
         yield part
     if first_row == 0:
@@ -301,8 +352,12 @@ def _warn_if_radians(task: pd.DataFrame, given: list[str], source: str) -> None:
         return
     largest = task[given].abs().max()
     if 0.2 <= largest.max() <= np.pi + 1e-9:
-        warnings.warn(f"{source}: every angle is within +-3.15 (the largest {largest.max():.3g} in {largest.idxmax()}):"
-                      " these look like radians, but task angles are in degrees", InputWarning, stacklevel=1)
+        warnings.warn(
+            f"{source}: every angle is within +-3.15 (the largest {largest.max():.3g} in {largest.idxmax()}):"
+            " these look like radians, but task angles are in degrees",
+            InputWarning,
+            stacklevel=1,
+        )
 
 
 def _warn_if_trunk_doubtful(task: pd.DataFrame, where) -> None:
@@ -318,25 +373,37 @@ def _warn_if_trunk_doubtful(task: pd.DataFrame, where) -> None:
         place = where(r)
         at = place["source"] + (f", line {place['line']}" if "line" in place else "")
         flexed, bent = (round(float(v), 1) + 0.0 for v in (flexion[r], bend[r]))  # + 0.0: no '-0.0'
-        warnings.warn(f"{at}: trunk flexion {flexed:.1f} deg, lateral bend {bent:.1f} deg about the body's "
-                      f"own axes ({len(doubtful)} of {len(task)} frames beyond flexion {lo:g} to {hi:g} deg or bend "
-                      f"+-{TRUSTED_TRUNK_BEND_DEG:g} deg): computed, but the model's shoulder rhythm comes from "
-                      "standing trials, so its results there are doubtful", InputWarning, stacklevel=1)
+        warnings.warn(
+            f"{at}: trunk flexion {flexed:.1f} deg, lateral bend {bent:.1f} deg about the body's "
+            f"own axes ({len(doubtful)} of {len(task)} frames beyond flexion {lo:g} to {hi:g} deg or bend "
+            f"+-{TRUSTED_TRUNK_BEND_DEG:g} deg): computed, but the model's shoulder rhythm comes from "
+            "standing trials, so its results there are doubtful",
+            InputWarning,
+            stacklevel=1,
+        )
 
 
 def _check_ranges(table: pd.DataFrame, where) -> None:
     """The core's supported range of every input (SM_INPUT_TABLE; measured girdle angles within +-180 deg),
     checked here to name the file line."""
-    ranges = [(row["column"], row["min"] * row["factor"], row["max"] * row["factor"],
-               nat.QUANTITIES[row["quantity"]]["table_unit"]) for row in nat.INPUTS]
+    ranges = [
+        (
+            row["column"],
+            row["min"] * row["factor"],
+            row["max"] * row["factor"],
+            nat.QUANTITIES[row["quantity"]]["table_unit"],
+        )
+        for row in nat.INPUTS
+    ]
     ranges += [(c, -180.0, 180.0, "deg") for c in GIRDLE_COLUMNS if c in table.columns]
     for column, lo, hi, unit in ranges:
         values = table[column].to_numpy()
         bad = np.flatnonzero((values < lo - 1e-9) | (values > hi + 1e-9))
         if len(bad):
             r = int(bad[0])
-            raise InputError(f"{values[r]:g} {unit} is outside the supported range [{lo:g}, {hi:g}] {unit}",
-                             field=column, **where(r))
+            raise InputError(
+                f"{values[r]:g} {unit} is outside the supported range [{lo:g}, {hi:g}] {unit}", field=column, **where(r)
+            )
 
 
 def task_side(task: pd.DataFrame) -> str | None:

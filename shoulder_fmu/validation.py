@@ -40,17 +40,33 @@ GRAVITY = 9.81
 #: Targets of the validation (issue 12): the elements whose activation must follow the reference's over time in
 #: abduction and flexion (Pearson r), and the peak ratios.
 CORRELATION_TARGET = 0.6
-CORRELATION_ELEMENTS = ("anterior_deltoid", "middle_deltoid", "supraspinatus", "infraspinatus_1", "infraspinatus_2",
-                        "subscapularis_1", "subscapularis_2", "subscapularis_3", "trapezius_2", "trapezius_3",
-                        "trapezius_4", "middle_serratus_anterior", "lower_serratus_anterior")
+CORRELATION_ELEMENTS = (
+    "anterior_deltoid",
+    "middle_deltoid",
+    "supraspinatus",
+    "infraspinatus_1",
+    "infraspinatus_2",
+    "subscapularis_1",
+    "subscapularis_2",
+    "subscapularis_3",
+    "trapezius_2",
+    "trapezius_3",
+    "trapezius_4",
+    "middle_serratus_anterior",
+    "lower_serratus_anterior",
+)
 PEAK_TARGETS = {"anterior_deltoid": (("FLX",), 2.0), "supraspinatus": (("ABD", "FLX"), 2.5)}
 GH_AT_90_BW = (60.0, 100.0)  # %BW at 90 deg unloaded abduction
 #: elevation window (deg) of "at 90 deg", and the bins (deg) in which the GH force must rise up to 90 deg
 AT_90_WINDOW, RISE_BINS = (87.5, 92.5), np.arange(20.0, 91.0, 10.0)
 #: variations of the model options run on the abduction and flexion trials besides the defaults (each a rerun of
 #: the analysis): tighter glenoid stability cones, the ligaments free to carry load, the reference's 3 Hz low-pass
-VARIANTS = {"θ = 0.7": Options(stability_multiplier=0.7), "θ = 0.4": Options(stability_multiplier=0.4),
-            "ligaments": Options(ligaments=True), "3 Hz low-pass": Options(filter_cutoff_hz=3.0)}
+VARIANTS = {
+    "θ = 0.7": Options(stability_multiplier=0.7),
+    "θ = 0.4": Options(stability_multiplier=0.4),
+    "ligaments": Options(ligaments=True),
+    "3 Hz low-pass": Options(filter_cutoff_hz=3.0),
+}
 DEFAULT = "default"
 #: the girdle runs: the shoulder rhythm, and the measured girdle given in the task's girdle columns
 GIRDLES = ("rhythm", "measured")
@@ -58,12 +74,13 @@ GIRDLES = ("rhythm", "measured")
 
 # ---- the subject ---------------------------------------------------------------------------------------------
 
+
 @dataclasses.dataclass(frozen=True)
 class SubjectEstimate:
     subject: Subject
-    arm_length_m: float    # GH -> wrist of the subject model (humerus + forearm)
-    arm_mass_kg: float     # humerus, ulna, radius and hand of the subject model
-    statures_m: dict       # the stature each segment gives alone with the model's proportions
+    arm_length_m: float  # GH -> wrist of the subject model (humerus + forearm)
+    arm_mass_kg: float  # humerus, ulna, radius and hand of the subject model
+    statures_m: dict  # the stature each segment gives alone with the model's proportions
 
 
 def estimate_subject(model: Model) -> SubjectEstimate:
@@ -82,14 +99,17 @@ def estimate_subject(model: Model) -> SubjectEstimate:
     stature = (humerus + forearm) / (length_ratio["upper_arm"] + length_ratio["forearm"])
     mass = arm_mass / mass_fraction.sum()
     ij, px = frames.landmark["ij"][1], frames.landmark["px"][1]
-    statures = {"upper arm": float(humerus / length_ratio["upper_arm"]),
-                "forearm": float(forearm / length_ratio["forearm"]),
-                "upper trunk (IJ-PX)": float(np.linalg.norm(ij - px)) / authoring.UPPER_TRUNK_STATURE_RATIO}
+    statures = {
+        "upper arm": float(humerus / length_ratio["upper_arm"]),
+        "forearm": float(forearm / length_ratio["forearm"]),
+        "upper trunk (IJ-PX)": float(np.linalg.norm(ij - px)) / authoring.UPPER_TRUNK_STATURE_RATIO,
+    }
     subject = Subject(round(float(stature), 3), round(float(mass), 1), "male", name="measured subject (estimate)")
     return SubjectEstimate(subject, humerus + forearm, arm_mass, statures)
 
 
 # ---- trials -> task tables -------------------------------------------------------------------------------------
+
 
 def _coordinates(names, row) -> dict[str, float]:
     return {n: (v if n.endswith(("_tx", "_ty", "_tz")) else np.radians(v)) for n, v in zip(names, row)}
@@ -124,17 +144,28 @@ def trial_task(model: Model, mot: pathlib.Path) -> pd.DataFrame:
         flexion = _joint_angle(model, "elbow", "elbow_flexion", poses, rest)
         pronation = _joint_angle(model, "radioulnar", "pro_sup", poses, rest) - np.pi / 2
         girdle = authoring.girdle_angles(T.T @ f.R["clavicle"], T.T @ f.R["scapula"])
-        rows.append([row[0], *trunk_angles_from_matrix(THORAX_TO_GLOBAL @ T), *humerothoracic, flexion, pronation,
-                     *girdle])
-    columns = ["time_s", "trunk_flexion_deg", "trunk_lateral_bend_deg", "trunk_axial_rotation_deg",
-               "shoulder_plane_of_elevation_deg", "shoulder_elevation_deg", "shoulder_axial_rotation_deg",
-               "elbow_flexion_deg", "forearm_pronation_deg", *GIRDLE_COLUMNS]
+        rows.append(
+            [row[0], *trunk_angles_from_matrix(THORAX_TO_GLOBAL @ T), *humerothoracic, flexion, pronation, *girdle]
+        )
+    columns = [
+        "time_s",
+        "trunk_flexion_deg",
+        "trunk_lateral_bend_deg",
+        "trunk_axial_rotation_deg",
+        "shoulder_plane_of_elevation_deg",
+        "shoulder_elevation_deg",
+        "shoulder_axial_rotation_deg",
+        "elbow_flexion_deg",
+        "forearm_pronation_deg",
+        *GIRDLE_COLUMNS,
+    ]
     table = pd.DataFrame(np.array(rows), columns=columns)
     table[columns[1:]] = np.degrees(table[columns[1:]])
     return table
 
 
 # ---- the reference: activations of the source elements -------------------------------------------------------
+
 
 def element_sources() -> dict[str, list[str]]:
     """Element -> the thoracoscapular model's muscles it is made of (its strands' source elements); elements
@@ -160,12 +191,16 @@ def reference_activations(reference: pd.DataFrame, model: Model) -> pd.DataFrame
 def read_reference(path: pathlib.Path, task: pd.DataFrame) -> pd.DataFrame:
     reference = pd.read_csv(path)
     if len(reference) != len(task) or not np.allclose(reference["time_s"], task["time_s"], atol=1e-6):
-        raise InputError(f"its time_s does not match the trial's: {len(reference)} rows for {len(task)} frames",
-                         source=str(path), field="time_s")
+        raise InputError(
+            f"its time_s does not match the trial's: {len(reference)} rows for {len(task)} frames",
+            source=str(path),
+            field="time_s",
+        )
     return reference
 
 
 # ---- comparison ----------------------------------------------------------------------------------------------
+
 
 def pearson(a: np.ndarray, b: np.ndarray) -> float:
     """Pearson's r; NaN when either series is constant (a silent element)."""
@@ -183,14 +218,14 @@ class Run:
     girdle: str
     variant: str
     elevation_deg: np.ndarray
-    gh_force_bw: np.ndarray          # %BW
-    girdle_rms_deg: dict             # angle -> RMS of the model's girdle minus the measured
-    muscles: pd.DataFrame            # element -> r, peak_model, peak_reference, ratio
-    residual_N: float                # largest equilibrium residual
-    capacity_exceeded: int           # frames
+    gh_force_bw: np.ndarray  # %BW
+    girdle_rms_deg: dict  # angle -> RMS of the model's girdle minus the measured
+    muscles: pd.DataFrame  # element -> r, peak_model, peak_reference, ratio
+    residual_N: float  # largest equilibrium residual
+    capacity_exceeded: int  # frames
     time_s: np.ndarray
-    activation: pd.DataFrame         # the model's, per mapped element
-    reference: pd.DataFrame          # the reference's, per mapped element
+    activation: pd.DataFrame  # the model's, per mapped element
+    reference: pd.DataFrame  # the reference's, per mapped element
 
     @property
     def motion(self) -> str:
@@ -204,32 +239,56 @@ class Run:
     def gh_by_elevation(self) -> np.ndarray:
         """Median GH force (%BW) in each RISE_BINS bin of elevation (NaN for an empty bin)."""
         k = np.digitize(self.elevation_deg, RISE_BINS)
-        return np.array([np.median(self.gh_force_bw[k == i]) if np.any(k == i) else np.nan
-                         for i in range(1, len(RISE_BINS))])
+        return np.array(
+            [np.median(self.gh_force_bw[k == i]) if np.any(k == i) else np.nan for i in range(1, len(RISE_BINS))]
+        )
 
 
-def compare(trial: str, girdle: str, variant: str, task: pd.DataFrame, result: pd.DataFrame,
-            reference: pd.DataFrame, mass_kg: float) -> Run:
+def compare(
+    trial: str,
+    girdle: str,
+    variant: str,
+    task: pd.DataFrame,
+    result: pd.DataFrame,
+    reference: pd.DataFrame,
+    mass_kg: float,
+) -> Run:
     rows = []
     for element in reference.columns:
         model_activation = result[f"activation_{element}"].to_numpy()
         ref = reference[element].to_numpy()
         peak_model, peak_ref = float(model_activation.max()), float(ref.max())
-        rows.append(dict(element=element, r=pearson(model_activation, ref), peak_model=peak_model,
-                         peak_reference=peak_ref, ratio=peak_model / peak_ref if peak_ref > 1e-6 else float("nan")))
+        rows.append(
+            dict(
+                element=element,
+                r=pearson(model_activation, ref),
+                peak_model=peak_model,
+                peak_reference=peak_ref,
+                ratio=peak_model / peak_ref if peak_ref > 1e-6 else float("nan"),
+            )
+        )
     rms = {c.removesuffix("_deg"): float(np.sqrt(np.mean((result[c] - task[c]) ** 2))) for c in GIRDLE_COLUMNS}
-    return Run(trial, girdle, variant, task["shoulder_elevation_deg"].to_numpy(),
-               result["gh_force_N"].to_numpy() / (mass_kg * GRAVITY) * 100.0, rms,
-               pd.DataFrame(rows).set_index("element"), float(result["equilibrium_residual_N"].max()),
-               int(result["capacity_exceeded"].sum()), task["time_s"].to_numpy(),
-               pd.DataFrame({e: result[f"activation_{e}"] for e in reference.columns}), reference)
+    return Run(
+        trial,
+        girdle,
+        variant,
+        task["shoulder_elevation_deg"].to_numpy(),
+        result["gh_force_N"].to_numpy() / (mass_kg * GRAVITY) * 100.0,
+        rms,
+        pd.DataFrame(rows).set_index("element"),
+        float(result["equilibrium_residual_N"].max()),
+        int(result["capacity_exceeded"].sum()),
+        task["time_s"].to_numpy(),
+        pd.DataFrame({e: result[f"activation_{e}"] for e in reference.columns}),
+        reference,
+    )
 
 
 @dataclasses.dataclass
 class Trial:
     name: str
-    task: pd.DataFrame         # with the measured girdle columns
-    reference: pd.DataFrame    # per mapped element
+    task: pd.DataFrame  # with the measured girdle columns
+    reference: pd.DataFrame  # per mapped element
 
 
 def load_trial(data: pathlib.Path, name: str, model: Model) -> Trial:
@@ -247,6 +306,7 @@ def run_trial(trial: Trial, subject: Subject, girdle: str, variant: str = DEFAUL
 
 
 # ---- targets -------------------------------------------------------------------------------------------------
+
 
 @dataclasses.dataclass
 class Target:
@@ -266,22 +326,43 @@ def targets(runs: list[Run]) -> list[Target]:
     out = []
     elevating = [r for r in runs if r.motion in ("ABD", "FLX")]
     for element in CORRELATION_ELEMENTS:
-        values = [(r.trial, r.muscles.at[element, "r"], bool(r.muscles.at[element, "r"] >= CORRELATION_TARGET))
-                  for r in elevating]
+        values = [
+            (r.trial, r.muscles.at[element, "r"], bool(r.muscles.at[element, "r"] >= CORRELATION_TARGET))
+            for r in elevating
+        ]
         out.append(Target(f"r ≥ {CORRELATION_TARGET:g}, {element}", values))
     for element, (motions, factor) in PEAK_TARGETS.items():
         ratios = [(r.trial, r.muscles.at[element, "ratio"]) for r in elevating if r.motion in motions]
         values = [(trial, ratio, bool(1 / factor <= ratio <= factor)) for trial, ratio in ratios]
-        out.append(Target(f"peak within {factor:g}× of the reference, {element} ({', '.join(motions)}; value: the "
-                          "ratio)", values))
+        out.append(
+            Target(
+                f"peak within {factor:g}× of the reference, {element} ({', '.join(motions)}; value: the ratio)", values
+            )
+        )
     abduction = [r for r in runs if r.motion == "ABD"]
     lo, hi = GH_AT_90_BW
-    out.append(Target(f"GH force at 90° abduction {lo:g}–{hi:g} %BW",
-                      [(r.trial, r.gh_at_90(), bool(lo <= r.gh_at_90() <= hi)) for r in abduction], 1))
-    out.append(Target("GH force rising with elevation up to 90° (abduction, 10° bins from 20°; value: the smallest "
-                      "rise from a bin to the next, %BW)",
-                      [(r.trial, float(np.nanmin(np.diff(r.gh_by_elevation()))),
-                        bool(np.all(np.diff(r.gh_by_elevation()) > 0))) for r in abduction], 1))
+    out.append(
+        Target(
+            f"GH force at 90° abduction {lo:g}–{hi:g} %BW",
+            [(r.trial, r.gh_at_90(), bool(lo <= r.gh_at_90() <= hi)) for r in abduction],
+            1,
+        )
+    )
+    out.append(
+        Target(
+            "GH force rising with elevation up to 90° (abduction, 10° bins from 20°; value: the smallest "
+            "rise from a bin to the next, %BW)",
+            [
+                (
+                    r.trial,
+                    float(np.nanmin(np.diff(r.gh_by_elevation()))),
+                    bool(np.all(np.diff(r.gh_by_elevation()) > 0)),
+                )
+                for r in abduction
+            ],
+            1,
+        )
+    )
     return out
 
 
@@ -297,13 +378,16 @@ def _number(v: float, digits: int = 2) -> str:
 def subject_rows(estimate: SubjectEstimate) -> list[str]:
     s = estimate.subject
     alone = ", ".join(f"{k} {v:.3f} m" for k, v in estimate.statures_m.items())
-    return ["| quantity | value | how |", "|---|---|---|",
-            f"| stature | {s.stature_m:.3f} m (ESTIMATE) | the subject model's GH-to-wrist length "
-            f"{estimate.arm_length_m * 100:.1f} cm over de Leva's upper arm + forearm proportion of stature; each "
-            f"segment alone: {alone} |",
-            f"| body mass | {s.mass_kg:.1f} kg (ESTIMATE) | the subject model's arm (humerus, ulna, radius, hand) "
-            f"{estimate.arm_mass_kg:.3f} kg over de Leva's arm mass fraction of body mass |",
-            f"| sex | {s.sex} (ESTIMATE) | the proportions above are de Leva's male ones |"]
+    return [
+        "| quantity | value | how |",
+        "|---|---|---|",
+        f"| stature | {s.stature_m:.3f} m (ESTIMATE) | the subject model's GH-to-wrist length "
+        f"{estimate.arm_length_m * 100:.1f} cm over de Leva's upper arm + forearm proportion of stature; each "
+        f"segment alone: {alone} |",
+        f"| body mass | {s.mass_kg:.1f} kg (ESTIMATE) | the subject model's arm (humerus, ulna, radius, hand) "
+        f"{estimate.arm_mass_kg:.3f} kg over de Leva's arm mass fraction of body mass |",
+        f"| sex | {s.sex} (ESTIMATE) | the proportions above are de Leva's male ones |",
+    ]
 
 
 def target_rows(by_set: dict[str, list[Target]]) -> list[str]:
@@ -322,67 +406,95 @@ def target_rows(by_set: dict[str, list[Target]]) -> list[str]:
 
 def gh_rows(runs: list[Run]) -> list[str]:
     bins = [f"{a:g}–{b:g}°" for a, b in zip(RISE_BINS[:-1], RISE_BINS[1:])]
-    lines = ["| trial | girdle | at 90° | " + " | ".join(bins) + " | peak (at elevation) |",
-             "|---|---|---|" + "---|" * (len(bins) + 1)]
+    lines = [
+        "| trial | girdle | at 90° | " + " | ".join(bins) + " | peak (at elevation) |",
+        "|---|---|---|" + "---|" * (len(bins) + 1),
+    ]
     for r in runs:
         if r.motion == "SHRUG":
             continue
         k = int(np.argmax(r.gh_force_bw))
-        lines.append(f"| {r.trial} | {r.girdle} | {_number(r.gh_at_90(), 1)} | " +
-                     " | ".join(_number(v, 1) for v in r.gh_by_elevation()) +
-                     f" | {r.gh_force_bw[k]:.1f} ({r.elevation_deg[k]:.0f}°) |")
+        lines.append(
+            f"| {r.trial} | {r.girdle} | {_number(r.gh_at_90(), 1)} | "
+            + " | ".join(_number(v, 1) for v in r.gh_by_elevation())
+            + f" | {r.gh_force_bw[k]:.1f} ({r.elevation_deg[k]:.0f}°) |"
+        )
     return lines
 
 
 def rhythm_rows(runs: list[Run]) -> list[str]:
     angles = [c.removesuffix("_deg") for c in GIRDLE_COLUMNS]
-    lines = ["| trial | rhythm fitted on it | " + " | ".join(a.replace("_", " ") for a in angles) + " |",
-             "|---|---|" + "---|" * len(angles)]
+    lines = [
+        "| trial | rhythm fitted on it | " + " | ".join(a.replace("_", " ") for a in angles) + " |",
+        "|---|---|" + "---|" * len(angles),
+    ]
     for r in runs:
-        lines.append(f"| {r.trial} | {'no (held out)' if r.trial in HELD_OUT else 'yes'} | " +
-                     " | ".join(f"{r.girdle_rms_deg[a]:.1f}" for a in angles) + " |")
+        lines.append(
+            f"| {r.trial} | {'no (held out)' if r.trial in HELD_OUT else 'yes'} | "
+            + " | ".join(f"{r.girdle_rms_deg[a]:.1f}" for a in angles)
+            + " |"
+        )
     return lines
 
 
 def muscle_rows(runs: dict[str, Run]) -> list[str]:
     """One trial's comparison per mapped element, a column group per girdle in ``runs``."""
     girdles = list(runs)
-    head = "| element | reference muscles | " + " | ".join(f"r ({g})" for g in girdles) + " | peak, reference | " + \
-        " | ".join(f"peak ({g}), ratio" for g in girdles) + " |"
+    head = (
+        "| element | reference muscles | "
+        + " | ".join(f"r ({g})" for g in girdles)
+        + " | peak, reference | "
+        + " | ".join(f"peak ({g}), ratio" for g in girdles)
+        + " |"
+    )
     lines = [head, "|---|---|" + "---|" * (2 * len(girdles) + 1)]
     sources = element_sources()
     first = runs[girdles[0]].muscles
     for element in first.index:
-        peaks = [f"{runs[g].muscles.at[element, 'peak_model']:.3f}, {_number(runs[g].muscles.at[element, 'ratio'])}"
-                 for g in girdles]
-        lines.append(f"| {element} | {' + '.join(sources[element])} | " +
-                     " | ".join(_number(runs[g].muscles.at[element, "r"]) for g in girdles) +
-                     f" | {first.at[element, 'peak_reference']:.3f} | " + " | ".join(peaks) + " |")
+        peaks = [
+            f"{runs[g].muscles.at[element, 'peak_model']:.3f}, {_number(runs[g].muscles.at[element, 'ratio'])}"
+            for g in girdles
+        ]
+        lines.append(
+            f"| {element} | {' + '.join(sources[element])} | "
+            + " | ".join(_number(runs[g].muscles.at[element, "r"]) for g in girdles)
+            + f" | {first.at[element, 'peak_reference']:.3f} | "
+            + " | ".join(peaks)
+            + " |"
+        )
     return lines
 
 
 def check_rows(runs: list[Run]) -> list[str]:
     lines = ["| options | girdle | largest equilibrium residual (N) | frames beyond capacity |", "|---|---|---|---|"]
     for (variant, girdle), group in _groups(runs, lambda r: (r.variant, r.girdle)).items():
-        lines.append(f"| {variant} | {girdle} | {max(r.residual_N for r in group):.1e} | "
-                     f"{sum(r.capacity_exceeded for r in group)} |")
+        lines.append(
+            f"| {variant} | {girdle} | {max(r.residual_N for r in group):.1e} | "
+            f"{sum(r.capacity_exceeded for r in group)} |"
+        )
     return lines
 
 
 def variant_rows(runs: list[Run]) -> list[str]:
     """The options' effect on the abduction and flexion trials: per variant and girdle, the GH force at 90 deg
     abduction, the correlation targets met and the peak ratios."""
-    lines = ["| options | girdle | GH force at 90° abduction (%BW) | r targets met (trials × elements) | anterior deltoid "
-             "peak ratio (FLX) | supraspinatus peak ratio (ABD, FLX) |", "|---|---|---|---|---|---|"]
+    lines = [
+        "| options | girdle | GH force at 90° abduction (%BW) | r targets met (trials × elements) | anterior deltoid "
+        "peak ratio (FLX) | supraspinatus peak ratio (ABD, FLX) |",
+        "|---|---|---|---|---|---|",
+    ]
     elevating = [r for r in runs if r.motion in ("ABD", "FLX")]
     for (variant, girdle), group in _groups(elevating, lambda r: (r.variant, r.girdle)).items():
         t = targets(group)
-        r_targets = [ok for target in t[:len(CORRELATION_ELEMENTS)] for _, _, ok in target.values]
-        ratio = lambda name, motions, group=group: ", ".join(_number(r.muscles.at[name, "ratio"]) for r in group
-                                                             if r.motion in motions)
+        r_targets = [ok for target in t[: len(CORRELATION_ELEMENTS)] for _, _, ok in target.values]
+        ratio = lambda name, motions, group=group: ", ".join(
+            _number(r.muscles.at[name, "ratio"]) for r in group if r.motion in motions
+        )
         at_90 = ", ".join(_number(r.gh_at_90(), 1) for r in group if r.motion == "ABD")
-        lines.append(f"| {variant} | {girdle} | {at_90} | {sum(r_targets)} of {len(r_targets)} | {ratio('anterior_deltoid', ('FLX',))} | "
-                     f"{ratio('supraspinatus', ('ABD', 'FLX'))} |")
+        lines.append(
+            f"| {variant} | {girdle} | {at_90} | {sum(r_targets)} of {len(r_targets)} | {ratio('anterior_deltoid', ('FLX',))} | "
+            f"{ratio('supraspinatus', ('ABD', 'FLX'))} |"
+        )
     return lines
 
 
@@ -401,35 +513,73 @@ def trial_section(trial: str, runs: dict[str, Run]) -> list[str]:
 def target_sets(runs: list[Run]) -> dict[str, list[Target]]:
     """The targets per girdle on repetitions 01-02 and, apart, on 03 (default options)."""
     default = [r for r in runs if r.variant == DEFAULT]
-    return {f"{label}, {girdle}": targets([r for r in default if r.girdle == girdle and (r.trial in HELD_OUT) == held])
-            for girdle in GIRDLES if any(r.girdle == girdle for r in default)
-            for label, held in (("01–02", False), ("03 (held out)", True))}
+    return {
+        f"{label}, {girdle}": targets([r for r in default if r.girdle == girdle and (r.trial in HELD_OUT) == held])
+        for girdle in GIRDLES
+        if any(r.girdle == girdle for r in default)
+        for label, held in (("01–02", False), ("03 (held out)", True))
+    }
 
 
 def document_block(estimate: SubjectEstimate, runs: list[Run]) -> str:
     """The generated part of docs/validation.md."""
     default = [r for r in runs if r.variant == DEFAULT]
     by_set = target_sets(runs)
-    lines = [BEGIN, "", "### Subject", "", *subject_rows(estimate), "", "### Targets", "",
-             "✗ marks a trial that misses; r is Pearson's correlation of the activation over the trial with the "
-             "reference's; – an element silent throughout (r undefined).", "", *target_rows(by_set), "",
-             "### GH force (%BW) against humerothoracic elevation", "",
-             f"Medians over the frames in each elevation bin; at 90°: {AT_90_WINDOW[0]:g}–{AT_90_WINDOW[1]:g}°.", "",
-             *gh_rows(default), "", "### Girdle: the model's minus the measured, RMS (deg)", "",
-             *rhythm_rows([r for r in default if r.girdle == "rhythm"]), ""]
+    lines = [
+        BEGIN,
+        "",
+        "### Subject",
+        "",
+        *subject_rows(estimate),
+        "",
+        "### Targets",
+        "",
+        "✗ marks a trial that misses; r is Pearson's correlation of the activation over the trial with the "
+        "reference's; – an element silent throughout (r undefined).",
+        "",
+        *target_rows(by_set),
+        "",
+        "### GH force (%BW) against humerothoracic elevation",
+        "",
+        f"Medians over the frames in each elevation bin; at 90°: {AT_90_WINDOW[0]:g}–{AT_90_WINDOW[1]:g}°.",
+        "",
+        *gh_rows(default),
+        "",
+        "### Girdle: the model's minus the measured, RMS (deg)",
+        "",
+        *rhythm_rows([r for r in default if r.girdle == "rhythm"]),
+        "",
+    ]
     measured = [v for r in default if r.girdle == "measured" for v in r.girdle_rms_deg.values()]
     if measured:
-        lines += [f"With the measured girdle the model's girdle is the measured one after the recording's low-pass: "
-                  f"{max(measured):.2f}° RMS at most.", ""]
+        lines += [
+            f"With the measured girdle the model's girdle is the measured one after the recording's low-pass: "
+            f"{max(measured):.2f}° RMS at most.",
+            "",
+        ]
     if any(r.variant != DEFAULT for r in runs):
-        lines += ["### Other options", "", "The abduction and flexion trials rerun with tighter stability cones "
-                  "(multiplier θ of the dislocation ratios), with the ligaments free to carry load, and with the "
-                  "recording low-passed at 3 Hz as the reference solver does (default 6 Hz).", "",
-                  *variant_rows(runs), ""]
-    lines += ["### Checks", "", *check_rows(runs), "", "### Per trial", "",
-              "Activation: force over maximum force (the model), the solver's activation (the reference); a merged "
-              "element against its sources' mean weighted by their maximum forces. Peaks: the model's, and its "
-              "ratio to the reference's.", ""]
+        lines += [
+            "### Other options",
+            "",
+            "The abduction and flexion trials rerun with tighter stability cones "
+            "(multiplier θ of the dislocation ratios), with the ligaments free to carry load, and with the "
+            "recording low-passed at 3 Hz as the reference solver does (default 6 Hz).",
+            "",
+            *variant_rows(runs),
+            "",
+        ]
+    lines += [
+        "### Checks",
+        "",
+        *check_rows(runs),
+        "",
+        "### Per trial",
+        "",
+        "Activation: force over maximum force (the model), the solver's activation (the reference); a merged "
+        "element against its sources' mean weighted by their maximum forces. Peaks: the model's, and its "
+        "ratio to the reference's.",
+        "",
+    ]
     for trial, group in _groups(default, lambda r: r.trial).items():
         lines += trial_section(trial, {r.girdle: r for r in group})
     return "\n".join(lines + [END])
@@ -446,6 +596,7 @@ def write_document(path: pathlib.Path, block: str) -> None:
 
 # ---- figures -------------------------------------------------------------------------------------------------
 
+
 def plot_gh_force(runs: list[Run], path: pathlib.Path) -> None:
     """GH force (%BW) against elevation in abduction and flexion, every repetition, both girdles, with the
     target at 90 deg abduction."""
@@ -458,21 +609,36 @@ def plot_gh_force(runs: list[Run], path: pathlib.Path) -> None:
     for ax, motion in zip(axes[0], ("ABD", "FLX")):
         for r in runs:
             if r.motion == motion and r.variant == DEFAULT:
-                ax.plot(r.elevation_deg, r.gh_force_bw, "-" if r.girdle == "rhythm" else "--", lw=0.9,
-                        color=colours[r.trial[-2:]], label=f"{r.trial}, {r.girdle} girdle")
+                ax.plot(
+                    r.elevation_deg,
+                    r.gh_force_bw,
+                    "-" if r.girdle == "rhythm" else "--",
+                    lw=0.9,
+                    color=colours[r.trial[-2:]],
+                    label=f"{r.trial}, {r.girdle} girdle",
+                )
         if motion == "ABD":
             lo, hi = GH_AT_90_BW
-            ax.add_patch(Rectangle((AT_90_WINDOW[0], lo), AT_90_WINDOW[1] - AT_90_WINDOW[0], hi - lo, color="0.4",
-                                   alpha=0.35, lw=0, label=f"target at 90°: {lo:g}–{hi:g} %BW (in vivo about "
-                                   "80–100 %BW,\nBergmann et al. 2011)"))
+            ax.add_patch(
+                Rectangle(
+                    (AT_90_WINDOW[0], lo),
+                    AT_90_WINDOW[1] - AT_90_WINDOW[0],
+                    hi - lo,
+                    color="0.4",
+                    alpha=0.35,
+                    lw=0,
+                    label=f"target at 90°: {lo:g}–{hi:g} %BW (in vivo about 80–100 %BW,\nBergmann et al. 2011)",
+                )
+            )
         ax.set_title(f"{MOTIONS[motion]}, unloaded", fontsize=10)
         ax.set_xlabel("humerothoracic elevation (deg)", fontsize=9)
         ax.set_ylabel("GH force (% body weight)", fontsize=9)
         ax.set_xlim(0, 160)
         ax.set_ylim(0, 130)
         ax.legend(fontsize=6.5, loc="upper left", ncol=2)
-    fig.suptitle("GH contact force of the model on the measured trials of one subject (data: Belli et al. 2023)",
-                 fontsize=10)
+    fig.suptitle(
+        "GH contact force of the model on the measured trials of one subject (data: Belli et al. 2023)", fontsize=10
+    )
     fig.savefig(path, dpi=110)
 
 
@@ -486,18 +652,27 @@ def plot_activations(runs: list[Run], trial: str, path: pathlib.Path) -> None:
     for ax, element in zip(axes.flat, CORRELATION_ELEMENTS):
         ax.plot(first.time_s, first.reference[element], color="black", lw=1.2, label="reference (RMR solver)")
         for girdle, r in chosen.items():
-            ax.plot(r.time_s, r.activation[element], "-" if girdle == "rhythm" else "--", lw=0.9,
-                    color="tab:blue" if girdle == "rhythm" else "tab:orange", label=f"model, {girdle} girdle")
+            ax.plot(
+                r.time_s,
+                r.activation[element],
+                "-" if girdle == "rhythm" else "--",
+                lw=0.9,
+                color="tab:blue" if girdle == "rhythm" else "tab:orange",
+                label=f"model, {girdle} girdle",
+            )
         rs = ", ".join(f"{_number(r.muscles.at[element, 'r'])}" for r in chosen.values())
         ax.set_title(f"{element.replace('_', ' ')} (r {rs})", fontsize=8)
         ax.set_ylim(bottom=0)
-    for ax in axes.flat[len(CORRELATION_ELEMENTS):]:
+    for ax in axes.flat[len(CORRELATION_ELEMENTS) :]:
         ax.set_visible(False)
     for ax in axes[-1]:
         ax.set_xlabel("time (s)", fontsize=8)
     axes[0, 0].legend(fontsize=6.5)
-    fig.suptitle(f"{trial}: activation over time (model: force over maximum force; reference: RMR solver); "
-                 f"r with the rhythm, the measured girdle", fontsize=10)
+    fig.suptitle(
+        f"{trial}: activation over time (model: force over maximum force; reference: RMR solver); "
+        f"r with the rhythm, the measured girdle",
+        fontsize=10,
+    )
     fig.savefig(path, dpi=100)
 
 

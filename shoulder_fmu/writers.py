@@ -18,7 +18,7 @@ from __future__ import annotations
 import os
 import pathlib
 import uuid
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 import pandas as pd
@@ -48,10 +48,12 @@ class TableWriter:
         self.path = pathlib.Path(path)
         suffix = self.path.suffix.lower()
         if suffix not in SUFFIXES + ("",):
-            raise InputError(f"unknown output format {suffix!r}: expected .csv, .parquet, .sto or .mot",
-                             source=str(self.path))
-        self.partial = pathlib.Path(partial) if partial else self.path.with_name(
-            f"{self.path.stem}.partial{self.path.suffix}")
+            raise InputError(
+                f"unknown output format {suffix!r}: expected .csv, .parquet, .sto or .mot", source=str(self.path)
+            )
+        self.partial = (
+            pathlib.Path(partial) if partial else self.path.with_name(f"{self.path.stem}.partial{self.path.suffix}")
+        )
         self.durable = durable
         self.rows = self.columns = 0
         self.kept: pathlib.Path | None = None
@@ -100,8 +102,9 @@ def hidden_temporary(path: pathlib.Path) -> pathlib.Path:
     return path.with_name(f".{path.name}.{uuid.uuid4().hex[:8]}.tmp")
 
 
-def write_atomically(path: str | pathlib.Path, write: Callable[[pathlib.Path], object],
-                     durable: bool = False) -> pathlib.Path:
+def write_atomically(
+    path: str | pathlib.Path, write: Callable[[pathlib.Path], object], durable: bool = False
+) -> pathlib.Path:
     """Call ``write(temporary_path)`` (``hidden_temporary``), then rename the file over ``path``, so that ``path``
     is either absent (or its previous version) or complete, and a failure leaves no temporary file. ``durable``:
     the file flushed to disk before the rename and the rename after it (a crash of the machine cannot leave a
@@ -205,8 +208,20 @@ class _Storage:
 
     def _header(self, rows: str) -> str:
         in_degrees = "yes" if any(c.endswith("_deg") for c in self._names) else "no"
-        return "\n".join([self._name, "version=1", rows, f"nColumns={len(self._names)}", f"inDegrees={in_degrees}",
-                          "endheader", "\t".join(["time"] + self._names[1:])]) + "\n"
+        return (
+            "\n".join(
+                [
+                    self._name,
+                    "version=1",
+                    rows,
+                    f"nColumns={len(self._names)}",
+                    f"inDegrees={in_degrees}",
+                    "endheader",
+                    "\t".join(["time"] + self._names[1:]),
+                ]
+            )
+            + "\n"
+        )
 
     def write(self, part: pd.DataFrame) -> None:
         if self._rows_at is None and self._held is None:
@@ -223,8 +238,9 @@ class _Storage:
     def _rows_table(self, part: pd.DataFrame) -> None:
         self._rows += len(part)
         values = part[self._names].astype(float)
-        values.to_csv(self._file, sep="\t", header=False, index=False, float_format=TEXT_FORMAT, na_rep="nan",
-                      lineterminator="\n")
+        values.to_csv(
+            self._file, sep="\t", header=False, index=False, float_format=TEXT_FORMAT, na_rep="nan", lineterminator="\n"
+        )
 
     def close(self, metadata=None) -> None:
         if self._rows_at is None:  # one part: the exact header

@@ -30,15 +30,23 @@ def posed_frames(row: dict, side: str = "right") -> dict:
     bend, axial = rad["trunk_lateral_bend_deg"], rad["trunk_axial_rotation_deg"]
     if side == "left":
         bend, axial = -bend, -axial
-    return kin.posture_frames((rad["trunk_flexion_deg"], bend, axial),
-                              (rad["shoulder_plane_of_elevation_deg"], rad["shoulder_elevation_deg"],
-                               rad["shoulder_axial_rotation_deg"]), rad["elbow_flexion_deg"],
-                              rad["forearm_pronation_deg"], (rad["wrist_flexion_deg"], rad["wrist_deviation_deg"]))
+    return kin.posture_frames(
+        (rad["trunk_flexion_deg"], bend, axial),
+        (rad["shoulder_plane_of_elevation_deg"], rad["shoulder_elevation_deg"], rad["shoulder_axial_rotation_deg"]),
+        rad["elbow_flexion_deg"],
+        rad["forearm_pronation_deg"],
+        (rad["wrist_flexion_deg"], rad["wrist_deviation_deg"]),
+    )
 
 
 def thorax_landmarks(thorax: np.ndarray) -> dict:
     """IJ, C7, PX, T8 and the GH centre (m, global) placed on a thorax frame, IJ at 1.4 m."""
     ij = np.array([0.0, 0.0, 1.4])
     c7 = ij - 0.15 * thorax[:, 0] + 0.02 * thorax[:, 1]
-    return {"IJ": ij, "C7": c7, "PX": ij - 0.18 * thorax[:, 1], "T8": c7 - 0.18 * thorax[:, 1],
-            "GH": ij + thorax @ [-0.03, -0.04, 0.17]}
+    return {
+        "IJ": ij,
+        "C7": c7,
+        "PX": ij - 0.18 * thorax[:, 1],
+        "T8": c7 - 0.18 * thorax[:, 1],
+        "GH": ij + thorax @ [-0.03, -0.04, 0.17],
+    }

@@ -7,11 +7,11 @@ import pathlib
 import numpy as np
 import pandas as pd
 import pytest
+from support import REPO, make_task
 
 import shoulder_fmu as sf
 from shoulder_fmu.adapters.threedsspp import read_batch, write_batch
 from shoulder_fmu.posture import joint_locations_from_task
-from support import REPO, make_task
 
 FIXTURES = REPO / "tests" / "fixtures" / "3dsspp"
 LBF = 4.4482216152605
@@ -32,8 +32,11 @@ def assert_segments_point_as_stated(task, subject, side, stated):
     """The model posed by the task points upper arm, forearm and hand along the stated (H, V) of each frame."""
     joints = joint_locations_from_task(task, subject, side)
     for i, (upper, fore, hand) in enumerate(stated):
-        got = [joints["elbow"][i] - joints["gh"][i], joints["wrist"][i] - joints["elbow"][i],
-               joints["grip"][i] - joints["wrist"][i]]
+        got = [
+            joints["elbow"][i] - joints["gh"][i],
+            joints["wrist"][i] - joints["elbow"][i],
+            joints["grip"][i] - joints["wrist"][i],
+        ]
         for vector, hv in zip(got, (upper, fore, hand)):
             np.testing.assert_allclose(unit(vector), hv_vector(*hv, side), atol=1e-9)
 
@@ -55,8 +58,9 @@ def test_metric_fixture_gives_the_stated_postures_loads_and_subject():
     assert second.forearm_pronation_deg == 30
     np.testing.assert_allclose(second[[f"hand_force_{a}_N" for a in "xyz"]].to_numpy(float), [10, 20, -30])
     np.testing.assert_allclose(second[[f"hand_moment_{a}_Nm" for a in "xyz"]].to_numpy(float), [1, -2, 0.5])
-    assert_segments_point_as_stated(task, read.subject, "right",
-                                    [((90, -60), (90, 0), (90, 0)), ((20, -40), (45, -20), (45, 10))])
+    assert_segments_point_as_stated(
+        task, read.subject, "right", [((90, -60), (90, 0), (90, 0)), ((20, -40), (45, -20), (45, 10))]
+    )
 
 
 def test_english_fixture_frames_auto_export_units_and_left_side():
@@ -71,29 +75,46 @@ def test_english_fixture_frames_auto_export_units_and_left_side():
     for column in ("shoulder_elevation_deg", "hand_force_z_N"):
         assert task[column][3] == task[column][1] == task[column][4]
     assert task.hand_force_z_N[2] == pytest.approx(-20 * LBF)
-    np.testing.assert_allclose(task.loc[5, ["hand_moment_x_Nm", "hand_moment_z_Nm"]].to_numpy(float),
-                               np.array([10, -5]) * LBF * 0.0254)
+    np.testing.assert_allclose(
+        task.loc[5, ["hand_moment_x_Nm", "hand_moment_z_Nm"]].to_numpy(float), np.array([10, -5]) * LBF * 0.0254
+    )
     # trunk with the pelvis: flexion 90 - 70, axial -15 + 5, bend -5 + 2
-    assert tuple(task.loc[5, ["trunk_flexion_deg", "trunk_axial_rotation_deg", "trunk_lateral_bend_deg"]]) == (20, -10, -3)
-    assert_segments_point_as_stated(task.iloc[[0, 5]].reset_index(drop=True), read.subject, "left",
-                                    [((60, -70), (100, -10), (120, -30)), ((110, -50), (135, 0), (140, -10))])
+    assert tuple(task.loc[5, ["trunk_flexion_deg", "trunk_axial_rotation_deg", "trunk_lateral_bend_deg"]]) == (
+        20,
+        -10,
+        -3,
+    )
+    assert_segments_point_as_stated(
+        task.iloc[[0, 5]].reset_index(drop=True),
+        read.subject,
+        "left",
+        [((60, -70), (100, -10), (120, -30)), ((110, -50), (135, 0), (140, -10))],
+    )
 
 
 def test_loc_landmarks_and_ppr_hand_positions():
     subject = sf.Subject.percentile("50M")
     # a posture of our own, written as a LOC record of joint locations in cm (right side, export order)
-    posture = make_task(shoulder_plane_of_elevation_deg=40, shoulder_elevation_deg=50, shoulder_axial_rotation_deg=20,
-                        elbow_flexion_deg=70, wrist_flexion_deg=10, trunk_flexion_deg=15)
+    posture = make_task(
+        shoulder_plane_of_elevation_deg=40,
+        shoulder_elevation_deg=50,
+        shoulder_axial_rotation_deg=20,
+        elbow_flexion_deg=70,
+        wrist_flexion_deg=10,
+        trunk_flexion_deg=15,
+    )
     j = joint_locations_from_task(posture, subject, "right")
     up = np.array([0.0, np.sin(np.radians(15)), np.cos(np.radians(15))])  # thorax long axis after 15 deg flexion
     points = np.zeros((39, 3))
     points[0:4] = [j["grip"][0], j["wrist"][0], j["elbow"][0], j["gh"][0]]
-    points[14] = j["gh"][0] * [-1, 1, 1]          # left shoulder, mirrored
-    points[25], points[27] = 1.4 * up, 1.0 * up    # C7/T1 and L5/S1 on the thorax axis
+    points[14] = j["gh"][0] * [-1, 1, 1]  # left shoulder, mirrored
+    points[25], points[27] = 1.4 * up, 1.0 * up  # C7/T1 and L5/S1 on the thorax axis
     loc = " ".join(f"{v:.6f}" for v in (points * 100).ravel())
     hand = j["grip"][0] * 100
-    text = (f"3DSSPPBATCHFILE # DES 1 # ANT 0 1 0 0 # LOC {loc} # EXP #\n"
-            f"PPR 0 0 0 {hand[0]:.6f} {hand[1]:.6f} {hand[2]:.6f} # EXP #\n")
+    text = (
+        f"3DSSPPBATCHFILE # DES 1 # ANT 0 1 0 0 # LOC {loc} # EXP #\n"
+        f"PPR 0 0 0 {hand[0]:.6f} {hand[1]:.6f} {hand[2]:.6f} # EXP #\n"
+    )
     path = FIXTURES.parent / "_generated_loc.txt"
     path.write_text(text)
     try:
@@ -101,8 +122,15 @@ def test_loc_landmarks_and_ppr_hand_positions():
     finally:
         path.unlink()
     got = read.task
-    for column in ("shoulder_plane_of_elevation_deg", "shoulder_elevation_deg", "shoulder_axial_rotation_deg",
-                   "elbow_flexion_deg", "wrist_flexion_deg", "trunk_flexion_deg", "trunk_lateral_bend_deg"):
+    for column in (
+        "shoulder_plane_of_elevation_deg",
+        "shoulder_elevation_deg",
+        "shoulder_axial_rotation_deg",
+        "elbow_flexion_deg",
+        "wrist_flexion_deg",
+        "trunk_flexion_deg",
+        "trunk_lateral_bend_deg",
+    ):
         assert got[column][0] == pytest.approx(posture[column][0], abs=1e-4), column
     assert any("LOC" in n for n in read.notes)
     # PPR: the predicted posture puts the grip at the stated point
@@ -114,17 +142,28 @@ def round_trip_task(side):
     rng = np.random.default_rng(7)
     n = 5
     return make_task(
-        n, dt=1.0, trunk_flexion_deg=rng.uniform(-10, 40, n), trunk_lateral_bend_deg=rng.uniform(-15, 15, n),
-        trunk_axial_rotation_deg=rng.uniform(-30, 30, n), shoulder_plane_of_elevation_deg=rng.uniform(-20, 120, n),
-        shoulder_elevation_deg=rng.uniform(15, 120, n), shoulder_axial_rotation_deg=rng.uniform(-60, 60, n),
-        elbow_flexion_deg=rng.uniform(20, 130, n), forearm_pronation_deg=rng.uniform(-60, 60, n),
-        wrist_flexion_deg=rng.uniform(-40, 40, n), wrist_deviation_deg=rng.uniform(-20, 20, n),
-        hand_force_x_N=rng.uniform(-50, 50, n), hand_force_z_N=rng.uniform(-100, 0, n),
-        hand_moment_y_Nm=rng.uniform(-3, 3, n)).assign(side=side)
+        n,
+        dt=1.0,
+        trunk_flexion_deg=rng.uniform(-10, 40, n),
+        trunk_lateral_bend_deg=rng.uniform(-15, 15, n),
+        trunk_axial_rotation_deg=rng.uniform(-30, 30, n),
+        shoulder_plane_of_elevation_deg=rng.uniform(-20, 120, n),
+        shoulder_elevation_deg=rng.uniform(15, 120, n),
+        shoulder_axial_rotation_deg=rng.uniform(-60, 60, n),
+        elbow_flexion_deg=rng.uniform(20, 130, n),
+        forearm_pronation_deg=rng.uniform(-60, 60, n),
+        wrist_flexion_deg=rng.uniform(-40, 40, n),
+        wrist_deviation_deg=rng.uniform(-20, 20, n),
+        hand_force_x_N=rng.uniform(-50, 50, n),
+        hand_force_z_N=rng.uniform(-100, 0, n),
+        hand_moment_y_Nm=rng.uniform(-3, 3, n),
+    ).assign(side=side)
 
 
-@pytest.mark.parametrize("side, units, subject", [("right", "metric", sf.Subject.percentile("5F")),
-                                                  ("left", "english", sf.Subject(1.82, 77.5, "male"))])
+@pytest.mark.parametrize(
+    "side, units, subject",
+    [("right", "metric", sf.Subject.percentile("5F")), ("left", "english", sf.Subject(1.82, 77.5, "male"))],
+)
 def test_task_to_batch_to_task_round_trip(tmp_path, side, units, subject):
     task = round_trip_task(side)
     write_batch(task, tmp_path / "job.txt", subject, units=units)
@@ -132,18 +171,30 @@ def test_task_to_batch_to_task_round_trip(tmp_path, side, units, subject):
     assert read.subject.sex == subject.sex
     assert read.subject.stature_m == pytest.approx(subject.stature_m, abs=1e-5)
     assert read.subject.mass_kg == pytest.approx(subject.mass_kg, abs=1e-4)
-    pd.testing.assert_frame_equal(read.task.drop(columns="time_s"), task.drop(columns="time_s"), atol=0.02,
-                                  check_exact=False)
+    pd.testing.assert_frame_equal(
+        read.task.drop(columns="time_s"), task.drop(columns="time_s"), atol=0.02, check_exact=False
+    )
 
 
 BAD = {
     "wrong first token": ("3DSSPP BATCH FILE #\n", "line 1, field header: expected the first token 3DSSPPBATCHFILE"),
     "no hash after header": ("3DSSPPBATCHFILE\nDES 1 #\n", "line 1, field header: expected '#'"),
-    "truncated record": ("3DSSPPBATCHFILE #\nDES 1 #\nJOA 1 2 3\n4 5\n", "line 3, field JOA: record 'JOA' is not closed"),
-    "too few angles": ("3DSSPPBATCHFILE #\nJOA " + "0 " * 30 + "#\n", "line 2, field JOA: JOA needs 42 numbers, found 30"),
-    "non-number": ("3DSSPPBATCHFILE #\nJOA " + "0 " * 16 + "ten " + "0 " * 25 + "#\n",
-                   r"line 2, field JOA argument 17 \(right hand V\): 'ten' is not a number"),
-    "nan": ("3DSSPPBATCHFILE #\nHAN 0 0 0 nan 0 0 #\n", r"field HAN argument 4 \(right magnitude\): 'nan' is not a finite"),
+    "truncated record": (
+        "3DSSPPBATCHFILE #\nDES 1 #\nJOA 1 2 3\n4 5\n",
+        "line 3, field JOA: record 'JOA' is not closed",
+    ),
+    "too few angles": (
+        "3DSSPPBATCHFILE #\nJOA " + "0 " * 30 + "#\n",
+        "line 2, field JOA: JOA needs 42 numbers, found 30",
+    ),
+    "non-number": (
+        "3DSSPPBATCHFILE #\nJOA " + "0 " * 16 + "ten " + "0 " * 25 + "#\n",
+        r"line 2, field JOA argument 17 \(right hand V\): 'ten' is not a number",
+    ),
+    "nan": (
+        "3DSSPPBATCHFILE #\nHAN 0 0 0 nan 0 0 #\n",
+        r"field HAN argument 4 \(right magnitude\): 'nan' is not a finite",
+    ),
     "unknown command": ("3DSSPPBATCHFILE #\nDES 1 #\n\nXYZ 1 #\n", "line 4, field XYZ: unknown command 'XYZ'"),
     "lower-case command": ("3DSSPPBATCHFILE #\njoa 1 #\n", r"unknown command 'joa' \(commands are upper case: JOA\?\)"),
     "old JOI": ("3DSSPPBATCHFILE #\nJOI 1 2 3 #\n", "line 2, field JOI: JOI is an older joint-angle command"),
@@ -152,22 +203,39 @@ BAD = {
     "bad percentile": ("3DSSPPBATCHFILE #\nANT 0 4 0 0 #\n", "field ANT: percentile 4"),
     "impossible data entry": ("3DSSPPBATCHFILE #\nDES 1 #\nANT 0 3 17500 80 #\nEXP #\n", "stature"),
     "bad frame": ("3DSSPPBATCHFILE #\nFRM 0 #\n", "FRM selects frame 0"),
-    "huge frame": ("3DSSPPBATCHFILE #\nFRM 1e308 #\n", "line 2, field FRM: FRM selects frame 1e.308: frames are "
-                   "numbered from 1 to at most 10000"),     # it ran for ever (1e6 took 45 s and 1.9 GB)
+    "huge frame": (
+        "3DSSPPBATCHFILE #\nFRM 1e308 #\n",
+        "line 2, field FRM: FRM selects frame 1e.308: frames are numbered from 1 to at most 10000",
+    ),  # it ran for ever (1e6 took 45 s and 1.9 GB)
     "frame past the bound": ("3DSSPPBATCHFILE #\nFRM 10000 # FRM + 1 #\n", "FRM selects frame 10001"),
-    "LOC of zeros": ("3DSSPPBATCHFILE #\nDES 1 # ANT 0 1 0 0 #\nLOC " + "0 " * 117 + "# EXP #\n",
-                     "line 3, field LOC: the joint locations right shoulder and right elbow coincide"),  # LinAlgError
+    "LOC of zeros": (
+        "3DSSPPBATCHFILE #\nDES 1 # ANT 0 1 0 0 #\nLOC " + "0 " * 117 + "# EXP #\n",
+        "line 3, field LOC: the joint locations right shoulder and right elbow coincide",
+    ),  # LinAlgError
     "LOC shoulders on the torso line": (
-        "3DSSPPBATCHFILE #\nDES 1 #\nLOC " + " ".join(["10 0 100", "10 0 110", "5 0 120", "0 0 130"] + ["0 0 0"] * 10
-                                                    + ["0 0 140"] + ["0 0 0"] * 10 + ["0 0 150", "0 0 0", "0 0 100"]
-                                                    + ["0 0 0"] * 11) + " # EXP #\n",
-        "line 3, field LOC: the joint locations left shoulder and right shoulder lie along the torso line"),
+        "3DSSPPBATCHFILE #\nDES 1 #\nLOC "
+        + " ".join(
+            ["10 0 100", "10 0 110", "5 0 120", "0 0 130"]
+            + ["0 0 0"] * 10
+            + ["0 0 140"]
+            + ["0 0 0"] * 10
+            + ["0 0 150", "0 0 0", "0 0 100"]
+            + ["0 0 0"] * 11
+        )
+        + " # EXP #\n",
+        "line 3, field LOC: the joint locations left shoulder and right shoulder lie along the torso line",
+    ),
     "empty FRM": ("3DSSPPBATCHFILE #\nFRM #\n", "FRM needs FIRST, LAST"),
     "fractional frame": ("3DSSPPBATCHFILE #\nFRM 1.5 #\n", "is not a whole number"),
     "unclosed quote": ('3DSSPPBATCHFILE #\nDES 1 "task #\n', "line 2: a quoted string is not closed"),
-    "PPR without subject": ("3DSSPPBATCHFILE #\nPPR 0 0 0 20 30 110 # EXP #\n", "line 2, field PPR: PPR needs the subject"),
-    "PPR out of reach": ("3DSSPPBATCHFILE #\nDES 1 # ANT 0 1 0 0 #\nPPR 0 0 0 20 300 110 # EXP #\n",
-                         "line 3, field PPR: .*outside the arm's reach"),
+    "PPR without subject": (
+        "3DSSPPBATCHFILE #\nPPR 0 0 0 20 30 110 # EXP #\n",
+        "line 2, field PPR: PPR needs the subject",
+    ),
+    "PPR out of reach": (
+        "3DSSPPBATCHFILE #\nDES 1 # ANT 0 1 0 0 #\nPPR 0 0 0 20 300 110 # EXP #\n",
+        "line 3, field PPR: .*outside the arm's reach",
+    ),
     "empty": ("  \n", "the file is empty: expected a 3DSSPP batch file"),
 }
 
@@ -236,8 +304,8 @@ def test_several_anthropometries_give_one_task_each_with_its_subject(tmp_path):
     assert [t.subject.name for t in read.tasks[:2]] == ["5F", "95M"]
     assert (read.tasks[2].subject.stature_m, read.tasks[2].subject.mass_kg) == (pytest.approx(1.80), 85)
     np.testing.assert_array_equal(read.tasks[0].task.hand_force_z_N, [-40, -60])
-    assert read.tasks[1].task.hand_force_z_N[0] == -60    # exported from frame 2 under the second ANT
-    assert read.tasks[2].task.hand_force_z_N[0] == -40    # frame 1 again, under the third
+    assert read.tasks[1].task.hand_force_z_N[0] == -60  # exported from frame 2 under the second ANT
+    assert read.tasks[2].task.hand_force_z_N[0] == -40  # frame 1 again, under the third
     assert any("3 tasks, one per anthropometry" in n for n in read.notes)
 
 
@@ -248,8 +316,11 @@ def test_batch_runs_each_anthropometry_with_its_subject_and_analyze_asks(tmp_pat
     cli = str(pathlib.Path(sys.executable).with_name("shoulder-fmu"))
     path = tmp_path / "workers.txt"
     path.write_text(SUBJECTS_TEXT)
-    out = subprocess.run([cli, "batch", str(path), "-o", str(tmp_path / "out"), "-j", "1", "--no-progress", "--static"],
-                         capture_output=True, text=True)
+    out = subprocess.run(
+        [cli, "batch", str(path), "-o", str(tmp_path / "out"), "-j", "1", "--no-progress", "--static"],
+        capture_output=True,
+        text=True,
+    )
     assert out.returncode == 0, out.stderr
     index = pd.read_csv(tmp_path / "out" / "index.csv").sort_values("task")
     assert list(index.task) == ["workers.txt_ANT_line_3", "workers.txt_ANT_line_7", "workers.txt_ANT_line_9"]
@@ -258,7 +329,10 @@ def test_batch_runs_each_anthropometry_with_its_subject_and_analyze_asks(tmp_pat
     out = subprocess.run([cli, "analyze", str(path), "-o", str(tmp_path / "r.csv")], capture_output=True, text=True)
     assert out.returncode == 2 and "holds 3 tasks with their own subjects" in out.stderr
     assert f"shoulder-fmu batch {path} -o DIR" in out.stderr
-    out = subprocess.run([cli, "analyze", str(path), "-o", str(tmp_path / "r.csv"), "--subject", "50F", "--static"],
-                         capture_output=True, text=True)
+    out = subprocess.run(
+        [cli, "analyze", str(path), "-o", str(tmp_path / "r.csv"), "--subject", "50F", "--static"],
+        capture_output=True,
+        text=True,
+    )
     assert out.returncode == 0, out.stderr
     assert len(pd.read_csv(tmp_path / "r.csv")) == 4

@@ -4,12 +4,12 @@ shoulder sections; segment angles recomputed from the exported joint locations; 
 
 import numpy as np
 import pytest
+from support import REPO
 
 import shoulder_fmu as sf
-from shoulder_fmu.analysis import OUTPUT_COLUMNS
 from shoulder_fmu.adapters.threedsspp import read_export, segment_angles
+from shoulder_fmu.analysis import OUTPUT_COLUMNS
 from shoulder_fmu.posture import joint_locations_from_task
-from support import REPO
 
 FIXTURES = REPO / "tests" / "fixtures" / "3dsspp"
 METRIC, ENGLISH = FIXTURES / "shelf_metric.exp", FIXTURES / "old_english.exp"
@@ -36,8 +36,11 @@ def test_metric_record_with_shoulder_sections():
     assert list(shoulder.columns[52:]) == [f"stability_coefficient_{i}_N" for i in range(1, 9)]
     np.testing.assert_allclose(shoulder.iloc[0], np.linspace(0, 59, 60), atol=0.006)
     # hand forces: magnitude 20 N, V -60, H 90 -> (0, 10, -17.32) on the hand
-    np.testing.assert_allclose(read.task.loc[1, ["hand_force_x_N", "hand_force_y_N", "hand_force_z_N"]].to_numpy(float),
-                               [0, 10, -20 * np.sin(np.radians(60))], atol=1e-9)
+    np.testing.assert_allclose(
+        read.task.loc[1, ["hand_force_x_N", "hand_force_y_N", "hand_force_z_N"]].to_numpy(float),
+        [0, 10, -20 * np.sin(np.radians(60))],
+        atol=1e-9,
+    )
     assert read.task.forearm_pronation_deg.tolist() == [30, -20, 45]
 
 
@@ -60,11 +63,18 @@ def test_segment_angles_recomputed_from_joint_locations_match_the_export(path):
     locations = read_export(path).tables["joint_locations"]
     for i, line in enumerate(lines):
         stated = seg_ang_of(line)
-        p = {name: locations.loc[i, [f"{name}_{a}_m" for a in "xyz"]].to_numpy(float)
-             for name in {c[:-4] for c in locations.columns}}
+        p = {
+            name: locations.loc[i, [f"{name}_{a}_m" for a in "xyz"]].to_numpy(float)
+            for name in {c[:-4] for c in locations.columns}
+        }
         for side, offset in (("right", 0), ("left", 15)):
-            segments = {"hand": ("wrist", "hand", 0), "forearm": ("elbow", "wrist", 3), "upper arm": ("shoulder", "elbow", 5),
-                        "upper leg": ("hip", "knee", 9), "lower leg": ("knee", "ankle", 11)}
+            segments = {
+                "hand": ("wrist", "hand", 0),
+                "forearm": ("elbow", "wrist", 3),
+                "upper arm": ("shoulder", "elbow", 5),
+                "upper leg": ("hip", "knee", 9),
+                "lower leg": ("knee", "ankle", 11),
+            }
             for segment, (a, b, k) in segments.items():
                 h, v = segment_angles(p[f"{side}_{b}"] - p[f"{side}_{a}"], side)
                 assert v == pytest.approx(stated[offset + k], abs=1.0), (side, segment)
@@ -78,9 +88,15 @@ def test_posture_from_segment_angles_points_the_model_along_the_exported_joints(
     joints = joint_locations_from_task(read.task, read.subject, side)
     loc = read.tables["joint_locations"]
     for i in range(len(read.task)):
-        p = {n: loc.loc[i, [f"{side}_{n}_{a}_m" for a in "xyz"]].to_numpy(float) for n in ("shoulder", "elbow", "wrist", "hand")}
-        for (a, b), (ja, jb) in {("shoulder", "elbow"): ("gh", "elbow"), ("elbow", "wrist"): ("elbow", "wrist"),
-                                 ("wrist", "hand"): ("wrist", "grip")}.items():
+        p = {
+            n: loc.loc[i, [f"{side}_{n}_{a}_m" for a in "xyz"]].to_numpy(float)
+            for n in ("shoulder", "elbow", "wrist", "hand")
+        }
+        for (a, b), (ja, jb) in {
+            ("shoulder", "elbow"): ("gh", "elbow"),
+            ("elbow", "wrist"): ("elbow", "wrist"),
+            ("wrist", "hand"): ("wrist", "grip"),
+        }.items():
             u, w = p[b] - p[a], joints[jb][i] - joints[ja][i]
             angle = np.degrees(np.arccos(np.dot(u, w) / np.linalg.norm(u) / np.linalg.norm(w)))
             assert angle < 1.0, (i, a, b)
@@ -105,17 +121,27 @@ def corrupt(field_index=None, value=None, cut=None, line=None):
 
 SEG = METRIC.read_text().splitlines()[0].split(",").index("seg ang")
 BAD = {
-    "units word": (corrupt(2, "Imperial"), "line 1, field field 3 .units.: units 'Imperial': expected 'English' or 'Metric'"),
+    "units word": (
+        corrupt(2, "Imperial"),
+        "line 1, field field 3 .units.: units 'Imperial': expected 'English' or 'Metric'",
+    ),
     "gender": (corrupt(4, "X"), "field field 5 .gender.: gender 'X'"),
     "height not a number": (corrupt(5, "tall"), "field field 6 .height.: 'tall' is not a number"),
     "seg ang not a number": (corrupt(SEG + 3, "1.2.3"), "field seg ang value 3 .field .*.: '1.2.3' is not a number"),
-    "lower-case word in seg ang": (corrupt(SEG + 3, "abc"), "section 'seg ang' has 2 values, expected at least 35 "
-                                   r"\(it ends at field .*, 'abc', read as the next section's tag\)"),
-    "truncated in seg ang": (corrupt(cut=METRIC.read_text().index("seg ang") + 60),
-                             "field seg ang: section 'seg ang' has .* values, expected at least 35 .it ends with the line"),
+    "lower-case word in seg ang": (
+        corrupt(SEG + 3, "abc"),
+        "section 'seg ang' has 2 values, expected at least 35 "
+        r"\(it ends at field .*, 'abc', read as the next section's tag\)",
+    ),
+    "truncated in seg ang": (
+        corrupt(cut=METRIC.read_text().index("seg ang") + 60),
+        "field seg ang: section 'seg ang' has .* values, expected at least 35 .it ends with the line",
+    ),
     "no seg ang": (corrupt(SEG, "seg angle"), "no 'seg ang' section"),
-    "text before tags": ("A,B,Metric,T,Female,165,60,oops!,summary,1,seg ang," + ",".join(["0"] * 40),
-                         "field field 8: 'oops!' before the first section tag"),
+    "text before tags": (
+        "A,B,Metric,T,Female,165,60,oops!,summary,1,seg ang," + ",".join(["0"] * 40),
+        "field field 8: 'oops!' before the first section tag",
+    ),
     "too few header fields": ("A,seg ang,1", "3 fields: expected at least the 7 untagged fields"),
     "second line without tags": (METRIC.read_text().splitlines()[0] + "\n1,2,3\n", "line 2: no section tag"),
     "impossible subject": (corrupt(5, "16500"), "field field 6 .height.: stature"),
@@ -170,23 +196,51 @@ def test_the_thorax_follows_the_torso_line_as_3dsspp_does():
     assert task.shoulder_plane_of_elevation_deg == pytest.approx(plane, abs=0.1)
     assert not any("thorax is taken along the trunk angle" in n for n in read.notes)
     # the same joint locations as a batch file's LOC record give the same posture (the joint-location path)
-    names = ["right_" + j for j in ("hand", "wrist", "elbow", "shoulder", "hip", "IT", "knee", "ankle", "heel",
-                                    "foot_centre", "ball_of_foot")]
-    names += [n.replace("right_", "left_") for n in names] + ["tragion", "nasion", "C3_C4", "C7_T1", "SC_joint",
-                                                              "L5_S1", "hip_centre", "IT_centre", "ankle_centre",
-                                                              "ball-of-foot_centre"]
+    names = [
+        "right_" + j
+        for j in (
+            "hand",
+            "wrist",
+            "elbow",
+            "shoulder",
+            "hip",
+            "IT",
+            "knee",
+            "ankle",
+            "heel",
+            "foot_centre",
+            "ball_of_foot",
+        )
+    ]
+    names += [n.replace("right_", "left_") for n in names] + [
+        "tragion",
+        "nasion",
+        "C3_C4",
+        "C7_T1",
+        "SC_joint",
+        "L5_S1",
+        "hip_centre",
+        "IT_centre",
+        "ankle_centre",
+        "ball-of-foot_centre",
+    ]
     points = np.vstack([p(n) for n in names] + [np.zeros(3)] * 7) * 100
     batch = path.with_name("_torso_line_loc.txt")
-    batch.write_text("3DSSPPBATCHFILE # DES 1 # ANT 0 1 0 0 # LOC " + " ".join(f"{v:.4f}" for v in points.ravel())
-                     + " # EXP #\n")
+    batch.write_text(
+        "3DSSPPBATCHFILE # DES 1 # ANT 0 1 0 0 # LOC " + " ".join(f"{v:.4f}" for v in points.ravel()) + " # EXP #\n"
+    )
     try:
         from shoulder_fmu.adapters.threedsspp import read_batch
 
         loc_task = read_batch(batch).task.iloc[0]
     finally:
         batch.unlink()
-    for column in ("trunk_flexion_deg", "shoulder_elevation_deg", "shoulder_plane_of_elevation_deg",
-                   "elbow_flexion_deg"):
+    for column in (
+        "trunk_flexion_deg",
+        "shoulder_elevation_deg",
+        "shoulder_plane_of_elevation_deg",
+        "elbow_flexion_deg",
+    ):
         assert loc_task[column] == pytest.approx(task[column], abs=0.1), column
 
 

@@ -8,33 +8,44 @@ import pickle
 import signal
 import subprocess
 import sys
-import threading
 import time
 
 import numpy as np
 import pandas as pd
-import pyarrow.parquet as pq
 import pytest
+from support import make_task
 
 import shoulder_fmu as sf
 from shoulder_fmu import batch
-from shoulder_fmu.batch import runner, worker
 from shoulder_fmu.analysis import prepare_task
-from shoulder_fmu.batch import (collect_tasks, parse_subjects, read_finished, read_results, read_subjects_csv,
-                                result_path, run_batch)
+from shoulder_fmu.batch import (
+    collect_tasks,
+    parse_subjects,
+    read_finished,
+    read_results,
+    read_subjects_csv,
+    result_path,
+    run_batch,
+    runner,
+    worker,
+)
 from shoulder_fmu.cli import main
 from shoulder_fmu.errors import InputError, WorkerError
 from shoulder_fmu.progress import Progress
 from shoulder_fmu.writers import write_atomically, write_bytes_atomically
-from support import make_task
 
 SUBJECTS = ["5F", "50M"]
 
 
 def reach(n: int, load: float) -> pd.DataFrame:
     s = np.linspace(0, 1, n)
-    return make_task(n, shoulder_plane_of_elevation_deg=60, shoulder_elevation_deg=10 + 80 * s,
-                     elbow_flexion_deg=45 + 30 * s, hand_force_z_N=-load)
+    return make_task(
+        n,
+        shoulder_plane_of_elevation_deg=60,
+        shoulder_elevation_deg=10 + 80 * s,
+        elbow_flexion_deg=45 + 30 * s,
+        hand_force_z_N=-load,
+    )
 
 
 @pytest.fixture
@@ -44,7 +55,9 @@ def job(tmp_path) -> pathlib.Path:
     (tasks / "line2").mkdir(parents=True)
     reach(40, 10).to_csv(tasks / "reach_10.csv", index=False)
     reach(30, 30).to_parquet(tasks / "line2" / "reach_30.parquet")
-    (tasks / "bad.csv").write_text("time_s,shoulder_plane_of_elevation_deg,shoulder_elevation_deg\n0,10,20\n0.01,10,abc\n")
+    (tasks / "bad.csv").write_text(
+        "time_s,shoulder_plane_of_elevation_deg,shoulder_elevation_deg\n0,10,20\n0.01,10,abc\n"
+    )
     (tasks / "README.txt").write_text("notes, not a task\n")
     return tasks
 
@@ -68,7 +81,11 @@ def test_local_batch_writes_the_analyze_results_and_an_index(job, tmp_path):
     assert len(ok) == 4 and not ok.reused.any()
     for row in ok.itertuples():
         table = pd.read_parquet(out / row.result)
-        task = pd.read_csv(job / "reach_10.csv") if row.task == "reach_10.csv" else pd.read_parquet(job / "line2" / "reach_30.parquet")
+        task = (
+            pd.read_csv(job / "reach_10.csv")
+            if row.task == "reach_10.csv"
+            else pd.read_parquet(job / "line2" / "reach_30.parquet")
+        )
         expected = sf.analyze(task, sf.Subject.percentile(row.subject), sf.Options(dynamics=False))
         pd.testing.assert_frame_equal(table, expected)  # the same numbers as analyze, exactly
         assert row.frames == len(task)
@@ -86,7 +103,10 @@ def test_a_failed_task_is_reported_with_its_error_and_the_others_are_kept(job, t
     code = main(["batch", str(job), "-o", str(out), "--subject", "50M", "--static", "-j", "2", "--no-progress"])
     assert code == 2  # some runs had bad input
     err = capsys.readouterr().err
-    assert f"failed: task bad.csv, subject 50M: {job / 'bad.csv'}, line 3, field shoulder_elevation_deg: 'abc' is not a finite number" in err
+    assert (
+        f"failed: task bad.csv, subject 50M: {job / 'bad.csv'}, line 3, field shoulder_elevation_deg: 'abc' is not a finite number"
+        in err
+    )
     index = pd.read_csv(out / "index.csv", keep_default_na=False)
     failed = index[index.status == "failed"]
     assert list(failed.task) == ["bad.csv"] and "line 3" in failed.error.iloc[0]
@@ -137,13 +157,16 @@ def test_a_rerun_skips_finished_work_and_redoes_changed_or_damaged_results(job, 
 def test_a_crash_mid_write_leaves_no_result_that_would_be_skipped(tmp_path):
     path = tmp_path / "results" / "task=a" / "subject=b" / "result.parquet"
     task = prepare_task(reach(5, 0), None)
-    outcome, = batch.run_chunk("a", task[0].time_s.to_numpy(), task[2], task[1], parse_subjects(["50M"]), "parquet", ["k"])
+    (outcome,) = batch.run_chunk(
+        "a", task[0].time_s.to_numpy(), task[2], task[1], parse_subjects(["50M"]), "parquet", ["k"]
+    )
     data = outcome["parquet"]
 
     def dies_halfway(data):
         def write(tmp):
             tmp.write_bytes(data[: len(data) // 2])  # half of the file, then the process "dies"
             raise KeyboardInterrupt
+
         return write
 
     with pytest.raises(KeyboardInterrupt):
@@ -187,9 +210,13 @@ def test_ctrl_c_keeps_the_finished_results_and_a_rerun_reuses_them(tmp_path):
     # Ctrl-C in a terminal: SIGINT to the foreground process group, the client and its worker processes. The
     # command starts with SIGINT's default action, as from a terminal: a suite run in the background of a shell
     # (`make test &`) ignores SIGINT, and an ignored signal stays ignored in every process started from it
-    proc = subprocess.Popen([CLI, "batch", str(tasks), "-o", str(out), "--subject", "5F,50F,50M,95M", "-j", "2",
-                             "--no-progress"], start_new_session=True, stderr=subprocess.PIPE, text=True,
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    proc = subprocess.Popen(
+        [CLI, "batch", str(tasks), "-o", str(out), "--subject", "5F,50F,50M,95M", "-j", "2", "--no-progress"],
+        start_new_session=True,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     deadline = time.monotonic() + 120
     while not list(out.glob("results/*/*/result.parquet")) and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.01)
@@ -244,7 +271,8 @@ def test_workers_start_with_the_package_imported_even_from_a_source_checkout(tmp
         "    pool.start()\n"  # the probe is a builtin: unpickling it imports nothing
         "    print(pool._pool.submit(eval, \"sorted(m for m in ('shoulder_fmu.batch', 'pyarrow.parquet', "
         "'scipy.signal') if m in __import__('sys').modules)\").result())\n"
-        "    pool.close()\n")
+        "    pool.close()\n"
+    )
     run = subprocess.run([sys.executable, str(script)], cwd=checkout, capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
     assert run.stdout.split("\n")[0] == "['pyarrow.parquet', 'shoulder_fmu.batch']"  # and scipy.signal is not needed
@@ -253,10 +281,17 @@ def test_workers_start_with_the_package_imported_even_from_a_source_checkout(tmp
 def test_the_cli_parser_and_the_workers_import_no_scipy_stats_or_signal():
     # start-up of every `shoulder-fmu` command and of every worker process: scipy.signal (filtering, on the client
     # only) and scipy.stats (population sampling) are imported where used, they were 2 of its 2.7 s
-    code = ("import sys; from shoulder_fmu import batch, cli; cli.build_parser(); "
-            "print(sorted(m for m in ('scipy.signal', 'scipy.stats') if m in sys.modules))")
-    run = subprocess.run([sys.executable, "-c", code], cwd=pathlib.Path(sys.executable).parent, capture_output=True,
-                         text=True, timeout=120)
+    code = (
+        "import sys; from shoulder_fmu import batch, cli; cli.build_parser(); "
+        "print(sorted(m for m in ('scipy.signal', 'scipy.stats') if m in sys.modules))"
+    )
+    run = subprocess.run(
+        [sys.executable, "-c", code],
+        cwd=pathlib.Path(sys.executable).parent,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert run.returncode == 0, run.stderr
     assert run.stdout.strip() == "[]"
 
@@ -264,8 +299,9 @@ def test_the_cli_parser_and_the_workers_import_no_scipy_stats_or_signal():
 @pytest.fixture
 def cluster():
     distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                  dashboard_address=None, silence_logs=40) as c:
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None, silence_logs=40
+    ) as c:
         with distributed.Client(c) as client:
             yield c, client
 
@@ -273,8 +309,19 @@ def cluster():
 def test_a_dask_cluster_returns_the_same_numbers_as_the_local_run(job, tmp_path, cluster, capsys):
     c, _ = cluster
     local = run_batch(collect_tasks([job]), parse_subjects(SUBJECTS), output=tmp_path / "local", workers=2)
-    code = main(["batch", str(job), "-o", str(tmp_path / "dask"), "--subject", ",".join(SUBJECTS),
-                 "--scheduler", c.scheduler_address, "--no-progress"])
+    code = main(
+        [
+            "batch",
+            str(job),
+            "-o",
+            str(tmp_path / "dask"),
+            "--subject",
+            ",".join(SUBJECTS),
+            "--scheduler",
+            c.scheduler_address,
+            "--no-progress",
+        ]
+    )
     assert code == 2 and f"on Dask {c.scheduler_address}" in capsys.readouterr().out
     dask_index = pd.read_parquet(tmp_path / "dask" / "index.parquet")
     columns = ["task", "subject", "status", "error"] + batch.SUMMARY_COLUMNS
@@ -293,13 +340,15 @@ def test_killing_a_dask_worker_mid_run_still_completes_the_batch(tmp_path, clust
             return
         busy = [w for w, keys in client.processing().items() if keys]
         pids = client.run(os.getpid, workers=busy[:1])
-        (address, pid), = pids.items()
+        ((address, pid),) = pids.items()
         killed.update(address=address, running=len(client.processing()[address]))
         os.kill(pid, signal.SIGKILL)
 
     result = run_batch(tasks, subjects, client=client, on_outcome=kill_a_busy_worker)
     assert killed["running"] >= 1  # it was working on a chunk when it died
-    assert killed["address"] not in client.scheduler_info()["workers"]  # that worker is gone (the nanny started another)
+    assert (
+        killed["address"] not in client.scheduler_info()["workers"]
+    )  # that worker is gone (the nanny started another)
     assert (result.index.status == "ok").all() and len(result.index) == 24 and len(result.tables) == 24
     local = run_batch(tasks, subjects, workers=2)
     for key, table in local.tables.items():
@@ -329,15 +378,22 @@ def test_subjects_from_codes_csv_and_explicit_values(tmp_path):
 def test_a_job_file_names_tasks_subjects_and_options(job, tmp_path, capsys):
     (tmp_path / "workers.csv").write_text("code\n95M\n")
     job_file = tmp_path / "study.toml"
-    job_file.write_text('tasks = ["tasks/reach_10.csv", "tasks/line2"]\nsubjects = ["5F"]\nsubjects_csv = "workers.csv"\n'
-                        '[[subject]]\nname = "tall"\nstature_m = 1.95\nmass_kg = 95\nsex = "male"\n'
-                        '[options]\nstatic = true\nstability_multiplier = 0.8\n')
+    job_file.write_text(
+        'tasks = ["tasks/reach_10.csv", "tasks/line2"]\nsubjects = ["5F"]\nsubjects_csv = "workers.csv"\n'
+        '[[subject]]\nname = "tall"\nstature_m = 1.95\nmass_kg = 95\nsex = "male"\n'
+        "[options]\nstatic = true\nstability_multiplier = 0.8\n"
+    )
     assert main(["batch", str(job_file), "-o", str(tmp_path / "out"), "-j", "1", "--no-progress"]) == 0
     index = pd.read_parquet(tmp_path / "out" / "index.parquet")
     assert sorted(index.subject.unique()) == ["5F", "95M", "tall"] and len(index) == 6
-    table = pd.read_parquet(tmp_path / "out" / index[(index.subject == "tall") & (index.task == "reach_10.csv")].result.iloc[0])
-    expected = sf.analyze(pd.read_csv(job / "reach_10.csv"), sf.Subject(1.95, 95, "male", name="tall"),
-                          sf.Options(dynamics=False, stability_multiplier=0.8))
+    table = pd.read_parquet(
+        tmp_path / "out" / index[(index.subject == "tall") & (index.task == "reach_10.csv")].result.iloc[0]
+    )
+    expected = sf.analyze(
+        pd.read_csv(job / "reach_10.csv"),
+        sf.Subject(1.95, 95, "male", name="tall"),
+        sf.Options(dynamics=False, stability_multiplier=0.8),
+    )
     pd.testing.assert_frame_equal(table, expected)
     job_file.write_text('tasks = ["tasks/reach_10.csv"]\n[options]\nstability = 0.8\n')
     assert main(["batch", str(job_file), "-o", str(tmp_path / "out2")]) == 2
@@ -364,8 +420,19 @@ def test_no_scheduler_at_the_address_is_a_clear_error(tmp_path, capsys):
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     reach(3, 0).to_csv(tmp_path / "t.csv", index=False)
-    code = main(["batch", str(tmp_path / "t.csv"), "-o", str(tmp_path / "out"), "--scheduler", f"tcp://127.0.0.1:{port}",
-                 "--connect-timeout", "2", "--no-progress"])
+    code = main(
+        [
+            "batch",
+            str(tmp_path / "t.csv"),
+            "-o",
+            str(tmp_path / "out"),
+            "--scheduler",
+            f"tcp://127.0.0.1:{port}",
+            "--connect-timeout",
+            "2",
+            "--no-progress",
+        ]
+    )
     assert code == 1
     assert f"cannot connect to the Dask scheduler tcp://127.0.0.1:{port}" in capsys.readouterr().err
 
@@ -374,24 +441,32 @@ def test_exit_codes_follow_the_error_type_not_its_text(tmp_path, capsys, monkeyp
     # bad input whose error line reads like a crash (the folder's name) is still bad input: 2
     folder = tmp_path / "the worker failed" / "worker process died"
     folder.mkdir(parents=True)
-    (folder / "bad.csv").write_text("time_s,shoulder_plane_of_elevation_deg,shoulder_elevation_deg\n0,10,20\n0.01,10,abc\n")
+    (folder / "bad.csv").write_text(
+        "time_s,shoulder_plane_of_elevation_deg,shoulder_elevation_deg\n0,10,20\n0.01,10,abc\n"
+    )
     code = main(["batch", str(folder / "bad.csv"), "-o", str(tmp_path / "out"), "--no-progress", "-j", "1"])
     assert code == 2
-    assert (f"shoulder-fmu: failed: task bad.csv, subject 50M: {folder / 'bad.csv'}, line 3, field "
-            "shoulder_elevation_deg: 'abc' is not a finite number") in capsys.readouterr().err
+    assert (
+        f"shoulder-fmu: failed: task bad.csv, subject 50M: {folder / 'bad.csv'}, line 3, field "
+        "shoulder_elevation_deg: 'abc' is not a finite number"
+    ) in capsys.readouterr().err
     # a job file that cannot be read: 2, one line naming the file and the key
     job_file = tmp_path / "study.toml"
     job_file.write_text('taks = ["tasks/"]\n')
     assert main(["batch", str(job_file), "-o", str(tmp_path / "out")]) == 2
-    assert capsys.readouterr().err == (f"shoulder-fmu: error: {job_file}: unknown key(s) taks: expected format, "
-                                       "mapping, options, subject, subjects, subjects_csv, tasks\n")
+    assert capsys.readouterr().err == (
+        f"shoulder-fmu: error: {job_file}: unknown key(s) taks: expected format, "
+        "mapping, options, subject, subjects, subjects_csv, tasks\n"
+    )
     # a call the worker cannot run (here: another function, given the chunk's arguments) loses its runs with the
     # worker: 1, and the API names the type
     monkeypatch.setattr(runner, "run_chunk", worker.worker_version)
     reach(3, 0).to_csv(tmp_path / "t.csv", index=False)
     assert main(["batch", str(tmp_path / "t.csv"), "-o", str(tmp_path / "out2"), "-j", "1", "--no-progress"]) == 1
-    assert (f"shoulder-fmu: failed: task t.csv, subject 50M: {tmp_path / 't.csv'}: the worker failed (TypeError: "
-            "worker_version() takes 0 positional arguments but 7 were given)") in capsys.readouterr().err
+    assert (
+        f"shoulder-fmu: failed: task t.csv, subject 50M: {tmp_path / 't.csv'}: the worker failed (TypeError: "
+        "worker_version() takes 0 positional arguments but 7 were given)"
+    ) in capsys.readouterr().err
     result = run_batch(collect_tasks([tmp_path / "t.csv"]), parse_subjects(["50M", "5F"]), workers=1)
     assert result.error_types == {("t.csv", "50M"): WorkerError, ("t.csv", "5F"): WorkerError}
 

@@ -5,24 +5,41 @@ from known task angles with scipy alone: read out of the box, both arms, they gi
 import numpy as np
 import pandas as pd
 import pytest
+from support import REPO
 
 import shoulder_fmu as sf
 from shoulder_fmu.adapters.jack import load_mapping, read_bvh_task
-from support import REPO
 
 FIXTURES = REPO / "tests" / "fixtures" / "bvh"
-ANGLES = ["trunk_flexion_deg", "trunk_lateral_bend_deg", "trunk_axial_rotation_deg", "shoulder_plane_of_elevation_deg",
-          "shoulder_elevation_deg", "shoulder_axial_rotation_deg", "elbow_flexion_deg", "forearm_pronation_deg",
-          "wrist_flexion_deg", "wrist_deviation_deg"]
+ANGLES = [
+    "trunk_flexion_deg",
+    "trunk_lateral_bend_deg",
+    "trunk_axial_rotation_deg",
+    "shoulder_plane_of_elevation_deg",
+    "shoulder_elevation_deg",
+    "shoulder_axial_rotation_deg",
+    "elbow_flexion_deg",
+    "forearm_pronation_deg",
+    "wrist_flexion_deg",
+    "wrist_deviation_deg",
+]
 FAMILY = {
     "xsens_mvn_tpose_zup": ("Xsens MVN", "T8", "+Z up, -X forward", 90.0),
     "rokoko_tpose_yup": ("Rokoko", "Spine4", "+Y up, +Z forward", 90.0),
     "mocap_bank_arms_down_yup": ("CMU / mocap bank", "Chest4", "+Y up, +Z forward", 6.8),
     "cmu_apose_yup": ("CMU (LowerBack", "Spine1", "+Y up, +Z forward", 45.0),
-    "mixamo_prefixed_tpose_turning": ("HumanIK / MotionBuilder / Mixamo, prefix 'mixamorig:'", "mixamorig:Spine2",
-                                      "+Y up, +Z forward", 90.0),
-    "humanik_character1_apose_zup": ("HumanIK / MotionBuilder / Mixamo, prefix 'Character1_'", "Character1_Spine2",
-                                     "+Z up, +Y forward", 40.0),
+    "mixamo_prefixed_tpose_turning": (
+        "HumanIK / MotionBuilder / Mixamo, prefix 'mixamorig:'",
+        "mixamorig:Spine2",
+        "+Y up, +Z forward",
+        90.0,
+    ),
+    "humanik_character1_apose_zup": (
+        "HumanIK / MotionBuilder / Mixamo, prefix 'Character1_'",
+        "Character1_Spine2",
+        "+Z up, +Y forward",
+        40.0,
+    ),
 }
 
 
@@ -74,8 +91,9 @@ def test_a_turning_character_is_read_and_analysed():
     heading = np.degrees(np.unwrap(body[:, 0]))
     assert 170 < heading[-1] - heading[0] < 195  # the take turns the body 182 deg (its thorax leans a little too)
     assert np.abs(read.task.trunk_axial_rotation_deg).max() > 150
-    result = sf.analyze(read.task.assign(hand_force_z_N=-20.0), sf.Subject.percentile("50F"),
-                        sf.Options(dynamics=False))
+    result = sf.analyze(
+        read.task.assign(hand_force_z_N=-20.0), sf.Subject.percentile("50F"), sf.Options(dynamics=False)
+    )
     assert (result.frame_status <= 1).all() and (result.equilibrium_residual_N < 1e-6).all()
 
 
@@ -92,7 +110,10 @@ def test_an_unknown_skeleton_names_what_it_has(tmp_path):
     text = (FIXTURES / "rokoko_tpose_yup.bvh").read_text()
     text = text.replace("RightArm", "RArmUpper").replace("LeftArm", "LArmUpper")
     (tmp_path / "odd.bvh").write_text(text)
-    with pytest.raises(sf.InputError, match=r"field bvh.right_upper_arm: no joint for the right upper arm \(the "
-                                            r"skeleton looks like Rokoko; the file has Hips, Spine1, .*RArmUpper.*\): "
-                                            r"name it in the \[bvh\] section of a --mapping file"):
+    with pytest.raises(
+        sf.InputError,
+        match=r"field bvh.right_upper_arm: no joint for the right upper arm \(the "
+        r"skeleton looks like Rokoko; the file has Hips, Spine1, .*RArmUpper.*\): "
+        r"name it in the \[bvh\] section of a --mapping file",
+    ):
         read_bvh_task(tmp_path / "odd.bvh")

@@ -7,7 +7,6 @@ import sys
 import numpy as np
 import pandas as pd
 import pytest
-
 from support import make_task
 
 # the console script pyproject.toml declares, as a user runs it
@@ -47,20 +46,33 @@ def write(tmp_path, text, name="task.csv"):
 GOOD_HEADER = "time_s,shoulder_plane_of_elevation_deg,shoulder_elevation_deg,hand_force_z_N\n"
 
 
-@pytest.mark.parametrize("text, expected", [
-    ("", "the file is empty"),
-    (GOOD_HEADER, "no rows"),
-    (GOOD_HEADER + "0,0,30,-10\n0.01,0,nan,-10\n", "line 3, field shoulder_elevation_deg: is empty"),
-    (GOOD_HEADER + "0,0,30,-10\n0.01,0,abc,-10\n", "line 3, field shoulder_elevation_deg: 'abc' is not a finite number"),
-    ("time_s,shoulder_elevation_deg\n0,10\n", "missing column(s) shoulder_plane_of_elevation_deg"),
-    ("time_s,shoulder_plane_of_elevation_deg,shoulder_elevation_rad\n0,0,1\n",
-     "field shoulder_elevation_rad: unknown column: did you mean 'shoulder_elevation_deg'? (units are part"),
-    ("time_s,shoulder_plane_of_elevation_deg,shoulder_elevation_deg,hand_force_z_lbf\n0,0,1,2\n",
-     "field hand_force_z_lbf: unknown column: did you mean 'hand_force_z_N'?"),
-    (GOOD_HEADER + "0,0,30,-10\n0.01,0,250,-10\n", "line 3, field shoulder_elevation_deg: 250 deg is outside the supported range [0, 180] deg"),
-    (GOOD_HEADER + "0,0,30,-10\n0,0,31,-10\n", "line 3, field time_s: time must increase"),
-    ("time_s,shoulder_plane_of_elevation_deg,shoulder_elevation_deg,side\n0,0,10,both\n", "field side"),
-])
+@pytest.mark.parametrize(
+    "text, expected",
+    [
+        ("", "the file is empty"),
+        (GOOD_HEADER, "no rows"),
+        (GOOD_HEADER + "0,0,30,-10\n0.01,0,nan,-10\n", "line 3, field shoulder_elevation_deg: is empty"),
+        (
+            GOOD_HEADER + "0,0,30,-10\n0.01,0,abc,-10\n",
+            "line 3, field shoulder_elevation_deg: 'abc' is not a finite number",
+        ),
+        ("time_s,shoulder_elevation_deg\n0,10\n", "missing column(s) shoulder_plane_of_elevation_deg"),
+        (
+            "time_s,shoulder_plane_of_elevation_deg,shoulder_elevation_rad\n0,0,1\n",
+            "field shoulder_elevation_rad: unknown column: did you mean 'shoulder_elevation_deg'? (units are part",
+        ),
+        (
+            "time_s,shoulder_plane_of_elevation_deg,shoulder_elevation_deg,hand_force_z_lbf\n0,0,1,2\n",
+            "field hand_force_z_lbf: unknown column: did you mean 'hand_force_z_N'?",
+        ),
+        (
+            GOOD_HEADER + "0,0,30,-10\n0.01,0,250,-10\n",
+            "line 3, field shoulder_elevation_deg: 250 deg is outside the supported range [0, 180] deg",
+        ),
+        (GOOD_HEADER + "0,0,30,-10\n0,0,31,-10\n", "line 3, field time_s: time must increase"),
+        ("time_s,shoulder_plane_of_elevation_deg,shoulder_elevation_deg,side\n0,0,10,both\n", "field side"),
+    ],
+)
 def test_bad_task_files_give_one_clear_line_and_exit_code_2(tmp_path, text, expected):
     path = write(tmp_path, text)
     out = run("analyze", path, "-o", tmp_path / "r.csv")
@@ -81,11 +93,14 @@ def test_binary_garbage_and_missing_files(tmp_path):
     assert out.returncode == 2 and "file not found" in out.stderr
 
 
-@pytest.mark.parametrize("args, expected", [
-    (["--stature-m", "17", "--mass-kg", "80"], "stature = 17 m is outside"),
-    (["--stature-m", "1.7"], "--stature-m and --mass-kg go together"),
-    (["--subject", "42X"], "unknown percentile"),
-])
+@pytest.mark.parametrize(
+    "args, expected",
+    [
+        (["--stature-m", "17", "--mass-kg", "80"], "stature = 17 m is outside"),
+        (["--stature-m", "1.7"], "--stature-m and --mass-kg go together"),
+        (["--subject", "42X"], "unknown percentile"),
+    ],
+)
 def test_bad_subjects(tmp_path, args, expected):
     make_task(shoulder_elevation_deg=30).to_csv(tmp_path / "task.csv", index=False)
     out = run("analyze", tmp_path / "task.csv", "-o", tmp_path / "r.csv", *args)

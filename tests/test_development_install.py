@@ -4,11 +4,12 @@ in its build tree, so an edit is tested by the next pytest without reinstalling.
 
 import pathlib
 
+from support import REPO
+
 import shoulder_fmu
 from shoulder_fmu import _native, fmu
 from shoulder_fmu.adapters import jack, threedsspp
 from shoulder_fmu.render import bones
-from support import REPO
 
 
 def test_the_package_is_this_checkout():

@@ -22,8 +22,15 @@ import pandas as pd
 import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Discard, fmi2Error,
-                       fmi2LastSuccessfulTime, fmi2Terminated)
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+    fmi2Discard,
+    fmi2Error,
+    fmi2LastSuccessfulTime,
+    fmi2Terminated,
+)
 from scipy import signal
 
 import shoulder_fmu as sf
@@ -39,14 +46,40 @@ HOST_SOURCE = pathlib.Path(__file__).parent / "c" / "fmu_host.c"
 
 #: The FMI 2.0 standard's common and co-simulation functions (FMI 2.0.x, sections 2.1 and 4.2).
 FMI2_CS_FUNCTIONS = {
-    "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate", "fmi2FreeInstance",
-    "fmi2SetupExperiment", "fmi2EnterInitializationMode", "fmi2ExitInitializationMode", "fmi2Terminate",
-    "fmi2Reset", "fmi2GetReal", "fmi2GetInteger", "fmi2GetBoolean", "fmi2GetString", "fmi2SetReal",
-    "fmi2SetInteger", "fmi2SetBoolean", "fmi2SetString", "fmi2GetFMUstate", "fmi2SetFMUstate",
-    "fmi2FreeFMUstate", "fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate",
-    "fmi2GetDirectionalDerivative", "fmi2SetRealInputDerivatives", "fmi2GetRealOutputDerivatives",
-    "fmi2DoStep", "fmi2CancelStep", "fmi2GetStatus", "fmi2GetRealStatus", "fmi2GetIntegerStatus",
-    "fmi2GetBooleanStatus", "fmi2GetStringStatus",
+    "fmi2GetTypesPlatform",
+    "fmi2GetVersion",
+    "fmi2SetDebugLogging",
+    "fmi2Instantiate",
+    "fmi2FreeInstance",
+    "fmi2SetupExperiment",
+    "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode",
+    "fmi2Terminate",
+    "fmi2Reset",
+    "fmi2GetReal",
+    "fmi2GetInteger",
+    "fmi2GetBoolean",
+    "fmi2GetString",
+    "fmi2SetReal",
+    "fmi2SetInteger",
+    "fmi2SetBoolean",
+    "fmi2SetString",
+    "fmi2GetFMUstate",
+    "fmi2SetFMUstate",
+    "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize",
+    "fmi2SerializeFMUstate",
+    "fmi2DeSerializeFMUstate",
+    "fmi2GetDirectionalDerivative",
+    "fmi2SetRealInputDerivatives",
+    "fmi2GetRealOutputDerivatives",
+    "fmi2DoStep",
+    "fmi2CancelStep",
+    "fmi2GetStatus",
+    "fmi2GetRealStatus",
+    "fmi2GetIntegerStatus",
+    "fmi2GetBooleanStatus",
+    "fmi2GetStringStatus",
 }
 
 # The muscle forces come from an iterative solver whose warm start differs between the FMU (it also solves the
@@ -55,6 +88,7 @@ SOLVER_TOLERANCE = dict(rtol=1e-6, atol=1e-6)
 
 
 # ---- fixtures ------------------------------------------------------------------------------------------
+
 
 @pytest.fixture(scope="module")
 def fmu_path(tmp_path_factory) -> pathlib.Path:
@@ -78,8 +112,23 @@ def description(fmu_dir):
 def host(tmp_path_factory) -> pathlib.Path:
     exe = tmp_path_factory.mktemp("host") / "fmu_host"
     # without -lm: the host must not bring libm into the process for an FMU binary that lacks it
-    subprocess.run(["cc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2", f"-I{fmi2_headers_dir()}",
-                    str(HOST_SOURCE), "-o", str(exe), "-ldl"], check=True)
+    subprocess.run(
+        [
+            "cc",
+            "-std=c99",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-pedantic",
+            "-O2",
+            f"-I{fmi2_headers_dir()}",
+            str(HOST_SOURCE),
+            "-o",
+            str(exe),
+            "-ldl",
+        ],
+        check=True,
+    )
     return exe
 
 
@@ -92,9 +141,11 @@ class Instance:
         self.types = {v.name: v.type for v in description.modelVariables}
         self._callbacks = fmi2CallbackFunctions()
         self._callbacks.logger = fmi2CallbackLoggerTYPE(
-            lambda env, inst, status, category, message: self.log.append((status, category.decode(), message.decode())))
-        self.fmu = FMU2Slave(guid=description.guid, unzipDirectory=str(fmu_dir), modelIdentifier="ShoulderModel",
-                             instanceName=name)
+            lambda env, inst, status, category, message: self.log.append((status, category.decode(), message.decode()))
+        )
+        self.fmu = FMU2Slave(
+            guid=description.guid, unzipDirectory=str(fmu_dir), modelIdentifier="ShoulderModel", instanceName=name
+        )
         self.fmu.instantiate(callbacks=self._callbacks, loggingOn=logging_on)
 
     def set(self, **values):
@@ -145,10 +196,18 @@ def reach_task(n_frames: int = 150, rate_hz: float = 100.0, load_N: float = -20.
     t = np.arange(n_frames) / rate_hz
     s = np.clip(t / 1.0, 0, 1)
     blend = 10 * s**3 - 15 * s**4 + 6 * s**5
-    return validate_task(pd.DataFrame({
-        "time_s": t, "shoulder_plane_of_elevation_deg": 90.0, "shoulder_elevation_deg": 5 + 85 * blend,
-        "shoulder_axial_rotation_deg": 10 * blend, "elbow_flexion_deg": 90 - 80 * blend, "hand_force_z_N": load_N,
-    }))
+    return validate_task(
+        pd.DataFrame(
+            {
+                "time_s": t,
+                "shoulder_plane_of_elevation_deg": 90.0,
+                "shoulder_elevation_deg": 5 + 85 * blend,
+                "shoulder_axial_rotation_deg": 10 * blend,
+                "elbow_flexion_deg": 90 - 80 * blend,
+                "hand_force_z_N": load_N,
+            }
+        )
+    )
 
 
 def causal_derivatives(time: np.ndarray, q: np.ndarray, cutoff_hz: float) -> tuple[np.ndarray, np.ndarray]:
@@ -182,6 +241,7 @@ def in_table_units(out: np.ndarray) -> pd.DataFrame:
 
 # ---- the package -------------------------------------------------------------------------------------------
 
+
 def test_fmpy_validation_reports_no_problems(fmu_path):
     from fmpy.validation import validate_fmu
 
@@ -203,14 +263,17 @@ def _dump(*command) -> str:
 
 def test_without_zig_build_fmu_names_the_package_and_the_host_only_build(tmp_path, monkeypatch, capsys):
     find_spec = importlib.util.find_spec
-    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "ziglang" else find_spec(name, *a))
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda name, *a: None if name == "ziglang" else find_spec(name, *a)
+    )
     assert main(["build-fmu", "-o", str(tmp_path / "release.fmu")]) == 1
     error = capsys.readouterr().err
     assert "cross-compiled with zig, which is not installed: pip install ziglang" in error and "--host-only" in error
     development = tmp_path / "development.fmu"
     assert main(["build-fmu", "--host-only", "-o", str(development)]) == 0
-    assert [n for n in zipfile.ZipFile(development).namelist() if n.startswith("binaries/") and not n.endswith("/")] == [
-        "binaries/linux64/ShoulderModel.so"]
+    assert [
+        n for n in zipfile.ZipFile(development).namelist() if n.startswith("binaries/") and not n.endswith("/")
+    ] == ["binaries/linux64/ShoulderModel.so"]
     subject = sf.Subject.percentile("50M")
     task = load_holding_task(subject)
     pd.testing.assert_frame_equal(simulate_task(development, task, subject), analyze(task, subject), **SOLVER_TOLERANCE)
@@ -218,18 +281,22 @@ def test_without_zig_build_fmu_names_the_package_and_the_host_only_build(tmp_pat
 
 def test_linux_binary_needs_glibc_2_17_at_most(fmu_dir):
     """manylinux2014's baseline: the binary loads on enterprise Linux (RHEL/CentOS 7 and later)."""
-    versions = re.findall(r"\bGLIBC_([0-9.]+)", _dump("objdump", "-T", fmu_dir / "binaries" / "linux64" / "ShoulderModel.so"))
+    versions = re.findall(
+        r"\bGLIBC_([0-9.]+)", _dump("objdump", "-T", fmu_dir / "binaries" / "linux64" / "ShoulderModel.so")
+    )
     assert versions and max(tuple(map(int, v.split("."))) for v in versions) <= (2, 17)
 
 
 @pytest.mark.skipif(shutil.which("llvm-objdump") is None, reason="llvm-objdump is not installed (Debian: llvm)")
 def test_windows_binary_exports_the_fmi2_functions_and_imports_only_system_dlls(fmu_dir):
     dump = _dump("llvm-objdump", "-p", fmu_dir / "binaries" / "win64" / "ShoulderModel.dll")
-    table = dump[dump.index("Export Table:"):]
+    table = dump[dump.index("Export Table:") :]
     assert set(re.findall(r"^\s+\d+\s+0x[0-9a-f]+\s+(\w+)$", table, re.M)) == FMI2_CS_FUNCTIONS
     imports = set(re.findall(r"DLL Name: (\S+)", dump))
     # the Universal C Runtime (part of Windows since 10) and the kernel: no MinGW, GCC or pthread runtime
-    assert "KERNEL32.dll" in imports and all(d == "KERNEL32.dll" or d.startswith("api-ms-win-crt-") for d in imports), imports
+    assert "KERNEL32.dll" in imports and all(d == "KERNEL32.dll" or d.startswith("api-ms-win-crt-") for d in imports), (
+        imports
+    )
 
 
 #: defined by zig's Mach-O linker in every dylib: both are the address of the image's own header
@@ -239,28 +306,46 @@ MACHO_HEADER_SYMBOLS = {"__mh_dylib_header", "___dso_handle"}
 @pytest.mark.skipif(shutil.which("llvm-objdump") is None, reason="llvm-objdump is not installed (Debian: llvm)")
 def test_macos_binary_is_universal_x86_64_and_arm64_each_exporting_the_fmi2_functions(fmu_dir):
     dylib = fmu_dir / "binaries" / "darwin64" / "ShoulderModel.dylib"
-    assert re.findall(r"^architecture (\S+)$", _dump("llvm-objdump", "--macho", "--universal-headers", dylib),
-                      re.M) == ["x86_64", "arm64"]
+    assert re.findall(
+        r"^architecture (\S+)$", _dump("llvm-objdump", "--macho", "--universal-headers", dylib), re.M
+    ) == ["x86_64", "arm64"]
     for arch in ("x86_64", "arm64"):
-        exported = set(re.findall(r"^0x[0-9A-F]+\s+(\S+)$", _dump("llvm-objdump", "--macho", "--exports-trie",
-                                                                    f"--arch={arch}", dylib), re.M))
+        exported = set(
+            re.findall(
+                r"^0x[0-9A-F]+\s+(\S+)$",
+                _dump("llvm-objdump", "--macho", "--exports-trie", f"--arch={arch}", dylib),
+                re.M,
+            )
+        )
         assert {name.removeprefix("_") for name in exported - MACHO_HEADER_SYMBOLS} == FMI2_CS_FUNCTIONS, arch
         commands = _dump("llvm-objdump", "--macho", "--private-headers", f"--arch={arch}", dylib)
-        assert re.findall(r"cmd LC_LOAD_DYLIB\n\s+cmdsize \d+\n\s+name (\S+)", commands) == ["/usr/lib/libSystem.B.dylib"]
+        assert re.findall(r"cmd LC_LOAD_DYLIB\n\s+cmdsize \d+\n\s+name (\S+)", commands) == [
+            "/usr/lib/libSystem.B.dylib"
+        ]
         assert re.search(r"cmd LC_ID_DYLIB\n\s+cmdsize \d+\n\s+name @rpath/ShoulderModel.dylib ", commands)
         assert re.search(r"platform macos\n\s+sdk [0-9.]+\n\s+minos 11.0\n", commands), arch
 
 
 def test_variables_are_the_core_tables_with_si_units(description):
-    by_causality = {c: [v for v in description.modelVariables if v.causality == c] for c in ("parameter", "input", "output")}
+    by_causality = {
+        c: [v for v in description.modelVariables if v.causality == c] for c in ("parameter", "input", "output")
+    }
     assert [v.name for v in by_causality["input"]] == [r["name"] for r in nat.INPUTS]
     assert [v.name for v in by_causality["output"]] == [r["name"] for r in nat.OUTPUTS]
     assert [v.name for v in by_causality["parameter"]] == [r["name"] for r in nat.OPTIONS]
-    assert {v.name for v in by_causality["parameter"]} >= {"stature", "mass", "sex", "side", "specific_tension",
-                                                          "stability_multiplier", "dynamics", "filter_cutoff"}
+    assert {v.name for v in by_causality["parameter"]} >= {
+        "stature",
+        "mass",
+        "sex",
+        "side",
+        "specific_tension",
+        "stability_multiplier",
+        "dynamics",
+        "filter_cutoff",
+    }
     units = {"_deg": ("rad", "deg"), "_N": ("N", None), "_Nm": ("N.m", None), "_m": ("m", None)}
     for v, row in zip(by_causality["input"] + by_causality["output"], nat.INPUTS + nat.OUTPUTS):
-        suffix = row["column"][len(row["name"]):]
+        suffix = row["column"][len(row["name"]) :]
         if suffix in units:
             unit, display = units[suffix]
             assert v.declaredType.unit == unit, v.name
@@ -269,7 +354,10 @@ def test_variables_are_the_core_tables_with_si_units(description):
         assert (float(v.min), float(v.max), float(v.start)) == (row["min"], row["max"], 0.0)
     params = {v.name: v for v in by_causality["parameter"]}
     assert float(params["stature"].start) == 1.755 and params["stature"].declaredType.unit == "m"
-    assert float(params["specific_tension"].start) == 88e4 and params["specific_tension"].declaredType.displayUnit == "N/cm2"
+    assert (
+        float(params["specific_tension"].start) == 88e4
+        and params["specific_tension"].declaredType.displayUnit == "N/cm2"
+    )
     assert [item.name for item in params["sex"].declaredType.items] == ["male", "female"]
 
 
@@ -283,8 +371,12 @@ def test_capabilities_model_structure_and_log_categories(description):
     assert [u.variable for u in description.outputs] == outputs
     assert [u.variable for u in description.initialUnknowns] == outputs
     assert all(set(u.dependencies) == inputs for u in description.outputs)
-    assert {c.name for c in description.logCategories} == {"logStatusError", "logStatusDiscard", "logStatusWarning",
-                                                            "logFmiCalls"}
+    assert {c.name for c in description.logCategories} == {
+        "logStatusError",
+        "logStatusDiscard",
+        "logStatusWarning",
+        "logFmiCalls",
+    }
     assert description.defaultExperiment.stepSize is not None
 
 
@@ -299,13 +391,17 @@ def test_sources_alone_rebuild_with_fmpy_compile_into_a_binary_the_c_host_loads(
         for item in source.infolist():
             if not item.filename.startswith("binaries/"):
                 target.writestr(item, source.read(item))
-    subprocess.run([sys.executable, "-m", "fmpy.cli", "compile", "--all-warnings", "--warning-as-error", str(rebuilt)],
-                   check=True, capture_output=True,
-                   env={**os.environ, **FMPY_COMPILE_ENV, "CMAKE_BUILD_PARALLEL_LEVEL": "2"})
+    subprocess.run(
+        [sys.executable, "-m", "fmpy.cli", "compile", "--all-warnings", "--warning-as-error", str(rebuilt)],
+        check=True,
+        capture_output=True,
+        env={**os.environ, **FMPY_COMPILE_ENV, "CMAKE_BUILD_PARALLEL_LEVEL": "2"},
+    )
     unpacked = tmp_path / "unpacked"
     zipfile.ZipFile(rebuilt).extractall(unpacked)
     assert [p.relative_to(unpacked).as_posix() for p in (unpacked / "binaries").rglob("*.*")] == [
-        "binaries/linux64/ShoulderModel.so"]
+        "binaries/linux64/ShoulderModel.so"
+    ]
     dynamic = _dump("readelf", "-d", unpacked / "binaries" / "linux64" / "ShoulderModel.so")
     assert "libm.so.6" in re.findall(r"NEEDED.*\[(.+)\]", dynamic)
     # the C host links neither Python nor libm: an unresolved math symbol would fail its dlopen
@@ -313,59 +409,93 @@ def test_sources_alone_rebuild_with_fmpy_compile_into_a_binary_the_c_host_loads(
     subject = sf.Subject.percentile("50F")
     task = load_holding_task(subject)
     out = tmp_path / "host.csv"
-    settings = [a for name, value in start_values(subject, Options()).items() for a in ("--set", f"{name}={float(value)!r}")]
-    run = subprocess.run([str(host), str(unpacked), str(_task_csv(tmp_path / "task.csv", task)), "-o", str(out),
-                          *settings], capture_output=True, text=True)
+    settings = [
+        a for name, value in start_values(subject, Options()).items() for a in ("--set", f"{name}={float(value)!r}")
+    ]
+    run = subprocess.run(
+        [str(host), str(unpacked), str(_task_csv(tmp_path / "task.csv", task)), "-o", str(out), *settings],
+        capture_output=True,
+        text=True,
+    )
     assert run.returncode == 0, run.stderr
     expected = analyze(task, subject).drop(columns="time_s")
-    pd.testing.assert_frame_equal(in_table_units(pd.read_csv(out)[OUTPUT_NAMES].to_numpy(float)), expected,
-                                  **SOLVER_TOLERANCE)
+    pd.testing.assert_frame_equal(
+        in_table_units(pd.read_csv(out)[OUTPUT_NAMES].to_numpy(float)), expected, **SOLVER_TOLERANCE
+    )
 
 
 # ---- agreement with the Python API --------------------------------------------------------------------------
+
 
 def test_load_holding_task_cosimulated_with_fmpy_equals_the_python_api(fmu_path):
     for code in ("5F", "95M"):
         subject = sf.Subject.percentile(code)
         task = load_holding_task(subject)
         # static frames: the posture does not move, so the causal and the zero-lag derivatives are both zero
-        pd.testing.assert_frame_equal(simulate_task(fmu_path, task, subject), analyze(task, subject), **SOLVER_TOLERANCE)
+        pd.testing.assert_frame_equal(
+            simulate_task(fmu_path, task, subject), analyze(task, subject), **SOLVER_TOLERANCE
+        )
 
 
 def test_left_arm_and_static_mode_equal_the_python_api(fmu_path):
     subject = sf.Subject.percentile("50F")
     for task, options in ((load_holding_task(subject), Options(side="left")), (reach_task(), Options(dynamics=False))):
-        pd.testing.assert_frame_equal(simulate_task(fmu_path, task, subject, options), analyze(task, subject, options),
-                                      **SOLVER_TOLERANCE)
+        pd.testing.assert_frame_equal(
+            simulate_task(fmu_path, task, subject, options), analyze(task, subject, options), **SOLVER_TOLERANCE
+        )
 
 
 def quadratic_reach_task(n_frames: int = 30, rate_hz: float = 100.0) -> pd.DataFrame:
     """Elevation and elbow quadratic in time, with a hand load: the FMU's unfiltered derivatives (the parabola
     through the last three samples) and the analysis' central differences are both exact for it."""
     t = np.arange(n_frames) / rate_hz
-    return validate_task(pd.DataFrame({
-        "time_s": t, "shoulder_plane_of_elevation_deg": 60.0, "shoulder_elevation_deg": 30 + 600 * t**2,
-        "elbow_flexion_deg": 90 - 500 * t**2, "hand_force_y_N": 20.0, "hand_force_z_N": -60.0,
-    }))
+    return validate_task(
+        pd.DataFrame(
+            {
+                "time_s": t,
+                "shoulder_plane_of_elevation_deg": 60.0,
+                "shoulder_elevation_deg": 30 + 600 * t**2,
+                "elbow_flexion_deg": 90 - 500 * t**2,
+                "hand_force_y_N": 20.0,
+                "hand_force_z_N": -60.0,
+            }
+        )
+    )
 
 
 #: One change per core option (SM_OPTION_TABLE): a subject (stature, mass, sex) or model options.
 OPTION_CHANGES = {
-    "stature": (sf.Subject(1.90, 80.0), {}), "mass": (sf.Subject(1.755, 100.0), {}),
-    "sex": (sf.Subject(1.755, 80.0, "female"), {}), "side": (None, {"side": "left"}),
-    "dynamics": (None, {"dynamics": False}), "specific_tension": (None, {"specific_tension_N_per_cm2": 60.0}),
-    "strength_scale": (None, {"strength_scale": 0.5}), "stability_multiplier": (None, {"stability_multiplier": 0.5}),
-    "ligaments": (None, {"ligaments": True}), "gravity": (None, {"gravity_mps2": 5.0}),
+    "stature": (sf.Subject(1.90, 80.0), {}),
+    "mass": (sf.Subject(1.755, 100.0), {}),
+    "sex": (sf.Subject(1.755, 80.0, "female"), {}),
+    "side": (None, {"side": "left"}),
+    "dynamics": (None, {"dynamics": False}),
+    "specific_tension": (None, {"specific_tension_N_per_cm2": 60.0}),
+    "strength_scale": (None, {"strength_scale": 0.5}),
+    "stability_multiplier": (None, {"stability_multiplier": 0.5}),
+    "ligaments": (None, {"ligaments": True}),
+    "gravity": (None, {"gravity_mps2": 5.0}),
     "filter_cutoff": (None, {"filter_cutoff_hz": 6.0}),
 }
 
 
 def test_fmu_start_values_are_the_python_api_defaults_which_are_the_papers(description):
     # 88 N/cm^2 and the 6 Hz low-pass: Dickerson, Chaffin & Hughes (2007) 2.4.2 and 2.3.2
-    assert Options() == Options(side="right", dynamics=True, specific_tension_N_per_cm2=88.0, strength_scale=1.0,
-                                stability_multiplier=1.0, ligaments=False, gravity_mps2=9.81, filter_cutoff_hz=6.0)
-    starts = {v.name: {"true": 1.0, "false": 0.0}.get(v.start, v.start) for v in description.modelVariables
-              if v.causality == "parameter"}
+    assert Options() == Options(
+        side="right",
+        dynamics=True,
+        specific_tension_N_per_cm2=88.0,
+        strength_scale=1.0,
+        stability_multiplier=1.0,
+        ligaments=False,
+        gravity_mps2=9.81,
+        filter_cutoff_hz=6.0,
+    )
+    starts = {
+        v.name: {"true": 1.0, "false": 0.0}.get(v.start, v.start)
+        for v in description.modelVariables
+        if v.causality == "parameter"
+    }
     expected = start_values(sf.Subject.percentile("50M"), Options())
     assert {name: float(value) for name, value in starts.items()} == {name: float(v) for name, v in expected.items()}
 
@@ -526,6 +656,7 @@ def test_two_instances_in_one_process_are_independent(fmu_dir, description):
 
 # ---- FMU state, reset -------------------------------------------------------------------------------------
 
+
 def _reach_inputs():
     task = reach_task(n_frames=80)
     return task.time_s.to_numpy(), posture_and_load(task)
@@ -587,7 +718,7 @@ def test_a_serialized_state_carries_the_guid_and_a_crc32_of_its_whole_content(fm
     inst.step_frames(inputs[:10], t[:10])
     blob = _serialized(inst)
     assert _with_checksum(blob[:-4]) == blob
-    assert blob[8:8 + len(description.guid)] == description.guid.encode()
+    assert blob[8 : 8 + len(description.guid)] == description.guid.encode()
     inst.free()
 
 
@@ -610,7 +741,7 @@ def test_a_corrupt_or_forged_state_is_rejected_and_leaves_the_instance_as_it_was
 
     body = bytearray(original[:-4])
     at = body.index(stature, 64)  # the parameters come first after the 64-byte header
-    body[at:at + 8] = struct.pack("<d", -1.6)
+    body[at : at + 8] = struct.pack("<d", -1.6)
     negative_stature = _with_checksum(bytes(body))
     guid_flipped = bytearray(original)
     guid_flipped[8 + int(rng.integers(len(description.guid)))] ^= 0x01
@@ -623,7 +754,9 @@ def test_a_corrupt_or_forged_state_is_rejected_and_leaves_the_instance_as_it_was
         "a flipped GUID byte": bytes(guid_flipped),
         "a flipped GUID byte, checksum recomputed": _with_checksum(bytes(guid_flipped[:-4])),
         "a valid header, a random body": original[:64] + rng.bytes(len(original) - 64),
-        "a valid header, a random body, checksum recomputed": _with_checksum(original[:64] + rng.bytes(len(original) - 68)),
+        "a valid header, a random body, checksum recomputed": _with_checksum(
+            original[:64] + rng.bytes(len(original) - 68)
+        ),
         "a negative stature, checksum recomputed": negative_stature,
     }
     for bit in rng.choice(8 * (len(original) - 64), size=200, replace=False):
@@ -640,9 +773,12 @@ def test_a_corrupt_or_forged_state_is_rejected_and_leaves_the_instance_as_it_was
         target.fmu.freeFMUstate(state)
         assert _serialized(target) == original, f"{name}: accepted, but the restored state is not the original"
     messages = target.messages()
-    for reason in ("its size does not match this FMU's state size", "its checksum does not match its content",
-                   "it was saved by an FMU with another GUID",
-                   "its parameters are invalid: stature = -1.6 m is outside the supported range"):
+    for reason in (
+        "its size does not match this FMU's state size",
+        "its checksum does not match its content",
+        "it was saved by an FMU with another GUID",
+        "its parameters are invalid: stature = -1.6 m is outside the supported range",
+    ):
         assert f"fmi2DeSerializeFMUstate: the serialized state is rejected: {reason}" in messages, reason
 
     # fmi2SetFMUstate checks the same on a state in memory: the forged body written into a saved state
@@ -650,7 +786,9 @@ def test_a_corrupt_or_forged_state_is_rejected_and_leaves_the_instance_as_it_was
     ctypes.memmove(state, negative_stature, len(negative_stature) - 4)
     with pytest.raises(FMICallException):
         target.fmu.setFMUstate(state)
-    assert "fmi2SetFMUstate: the FMU state is rejected: its parameters are invalid: stature = -1.6 m" in target.messages()
+    assert (
+        "fmi2SetFMUstate: the FMU state is rejected: its parameters are invalid: stature = -1.6 m" in target.messages()
+    )
     target.fmu.freeFMUstate(state)
     assert _serialized(target) == before
     assert np.array_equal(target.step_frames(inputs, t, first=40), twin.step_frames(inputs, t, first=40))
@@ -671,6 +809,7 @@ def test_reset_starts_over_as_a_new_instance(fmu_dir, description):
 
 
 # ---- bad input, call sequences, logging ------------------------------------------------------------------
+
 
 def test_non_finite_input_is_an_error_naming_the_variable(fmu_dir, description):
     inst = Instance(fmu_dir, description)
@@ -696,7 +835,9 @@ def test_out_of_range_input_discards_the_step_and_a_saved_state_recovers(fmu_dir
     with pytest.raises(FMICallException) as raised:
         inst.fmu.doStep(0.01, 0.01)
     assert f"status {fmi2Discard}" in str(raised.value)
-    assert "input shoulder_elevation = 200 deg is outside the supported range [0, 180] deg" in inst.messages(fmi2Discard)
+    assert "input shoulder_elevation = 200 deg is outside the supported range [0, 180] deg" in inst.messages(
+        fmi2Discard
+    )
     assert inst.fmu.getBooleanStatus(fmi2Terminated) == 1  # a shorter step would not help
     assert inst.fmu.getRealStatus(fmi2LastSuccessfulTime) == pytest.approx(0.01)
     assert inst.outputs()[OUTPUT_NAMES.index("frame_status")] == nat.DISCARD
@@ -717,19 +858,28 @@ def test_simulate_task_reports_the_frame_the_fmu_discarded(fmu_path, monkeypatch
         simulate_task(fmu_path, task, subject)  # the task check catches it first
     # whatever the FMU discards reaches the caller the same way, with the row and the FMU's message
     monkeypatch.setattr("shoulder_fmu.fmu.validate_task", lambda table, source: table)
-    with pytest.raises(sf.InputError, match=r"^task row 12: fmi2DoStep at t = 0.12 s: input elbow_flexion = 170 deg is "
-                                            r"outside the supported range \[-10, 160\] deg$"):
+    with pytest.raises(
+        sf.InputError,
+        match=r"^task row 12: fmi2DoStep at t = 0.12 s: input elbow_flexion = 170 deg is "
+        r"outside the supported range \[-10, 160\] deg$",
+    ):
         simulate_task(fmu_path, task, subject)
 
 
-@pytest.mark.parametrize("parameters, message", [
-    ({"stature": 175.0}, "fmi2ExitInitializationMode: invalid parameter: stature = 175 m is outside the supported range "
-                         "1-2.5 m (it looks like centimetres: give metres)"),
-    ({"mass": 5.0}, "invalid parameter: mass = 5 kg is outside the supported range"),
-    ({"filter_cutoff": -1.0}, "invalid parameter: filter_cutoff = -1 Hz is outside the supported range 0-1000 Hz"),
-    ({"gravity": 25.0}, "invalid parameter: gravity = 25 m/s2 is outside the supported range 0-20 m/s2"),
-    ({"stability_multiplier": 0.0}, "invalid parameter: stability_multiplier = 0 is outside"),
-])
+@pytest.mark.parametrize(
+    "parameters, message",
+    [
+        (
+            {"stature": 175.0},
+            "fmi2ExitInitializationMode: invalid parameter: stature = 175 m is outside the supported range "
+            "1-2.5 m (it looks like centimetres: give metres)",
+        ),
+        ({"mass": 5.0}, "invalid parameter: mass = 5 kg is outside the supported range"),
+        ({"filter_cutoff": -1.0}, "invalid parameter: filter_cutoff = -1 Hz is outside the supported range 0-1000 Hz"),
+        ({"gravity": 25.0}, "invalid parameter: gravity = 25 m/s2 is outside the supported range 0-20 m/s2"),
+        ({"stability_multiplier": 0.0}, "invalid parameter: stability_multiplier = 0 is outside"),
+    ],
+)
 def test_invalid_parameters_fail_initialization_with_the_parameter_named(fmu_dir, description, parameters, message):
     inst = Instance(fmu_dir, description)
     inst.fmu.setupExperiment(startTime=0.0)
@@ -763,8 +913,12 @@ def test_bad_arguments_are_errors_with_a_message(fmu_dir, description):
         (lambda: inst.fmu.doStep(0.5, 0.01), "currentCommunicationPoint = 0.5 s, but the FMU is at t = 0 s"),
         (lambda: inst.fmu.doStep(0.0, 0.0), "communicationStepSize = 0 s: expected a positive step"),
         (lambda: inst.fmu.setDebugLogging(True, ["logEverything"]), 'unknown log category "logEverything"'),
-        (lambda: inst.fmu.getDirectionalDerivative([inst.vr["gh_position_x"]], [inst.vr["shoulder_elevation"]], [1.0]),
-         "fmi2GetDirectionalDerivative: not provided"),
+        (
+            lambda: inst.fmu.getDirectionalDerivative(
+                [inst.vr["gh_position_x"]], [inst.vr["shoulder_elevation"]], [1.0]
+            ),
+            "fmi2GetDirectionalDerivative: not provided",
+        ),
     ]
     for call, message in cases:
         with pytest.raises(FMICallException):
@@ -795,14 +949,16 @@ def test_illegal_call_sequences_are_errors(fmu_dir, description):
     with pytest.raises(FMICallException):
         inst.set(shoulder_elevation=0.1)
     messages = inst.messages()
-    for expected in ("fmi2DoStep: illegal call sequence (the instance is instantiated)",
-                     "fmi2GetReal: illegal call sequence (the instance is instantiated)",
-                     "fmi2ExitInitializationMode: illegal call sequence (the instance is instantiated)",
-                     "fmi2Terminate: illegal call sequence (the instance is instantiated)",
-                     "fmi2SetupExperiment: illegal call sequence (the instance is between steps)",
-                     "fmi2EnterInitializationMode: illegal call sequence (the instance is between steps)",
-                     "fmi2DoStep: illegal call sequence (the instance is terminated)",
-                     "fmi2SetReal: illegal call sequence (the instance is terminated)"):
+    for expected in (
+        "fmi2DoStep: illegal call sequence (the instance is instantiated)",
+        "fmi2GetReal: illegal call sequence (the instance is instantiated)",
+        "fmi2ExitInitializationMode: illegal call sequence (the instance is instantiated)",
+        "fmi2Terminate: illegal call sequence (the instance is instantiated)",
+        "fmi2SetupExperiment: illegal call sequence (the instance is between steps)",
+        "fmi2EnterInitializationMode: illegal call sequence (the instance is between steps)",
+        "fmi2DoStep: illegal call sequence (the instance is terminated)",
+        "fmi2SetReal: illegal call sequence (the instance is terminated)",
+    ):
         assert expected in messages
     inst.free()
 
@@ -895,6 +1051,7 @@ def test_capacity_exceeded_is_a_boolean_output_set_for_an_impossible_load(fmu_pa
 
 # ---- a second, independent host: ecospy ----------------------------------------------------------------------
 
+
 def _ecospy():
     """ecospy (the Ecos co-simulation engine, C++), or None and the reason where it cannot load. Its library
     needs libtbb.so.12, which the tbb wheel installs in the environment's lib/, not on the library path: loaded
@@ -922,8 +1079,10 @@ def test_ecospy_cosimulates_the_example_task_as_the_python_api(fmu_path, descrip
     ecospy.EcosLib.set_log_level("warn")
     with ecospy.EcosSimulationStructure() as structure:
         structure.add_model("shoulder", str(fmu_path))
-        structure.add_parameter_set("worker", {f"shoulder::{name}": value if isinstance(value, bool) else float(value)
-                                               for name, value in values.items()})
+        structure.add_parameter_set(
+            "worker",
+            {f"shoulder::{name}": value if isinstance(value, bool) else float(value) for name, value in values.items()},
+        )
         with ecospy.EcosSimulation(structure=structure, step_size=float(task.time_s.diff().iloc[1])) as sim:
             assert sim.init(parameter_set="worker")
             assert sim.get_real("shoulder::stature") == subject.stature_m
@@ -940,6 +1099,7 @@ def test_ecospy_cosimulates_the_example_task_as_the_python_api(fmu_path, descrip
 
 # ---- the C host ------------------------------------------------------------------------------------------
 
+
 def _task_csv(path: pathlib.Path, task: pd.DataFrame) -> pathlib.Path:
     task.drop(columns=[c for c in task.columns if c == "side"]).to_csv(path, index=False, float_format="%.17g")
     return path
@@ -949,8 +1109,11 @@ def test_c_host_runs_the_example_through_dlopen(fmu_dir, host, tmp_path):
     subject = sf.Subject.percentile("50M")
     task = load_holding_task(subject)
     out = tmp_path / "host.csv"
-    run = subprocess.run([str(host), str(fmu_dir), str(_task_csv(tmp_path / "task.csv", task)), "-o", str(out)],
-                         capture_output=True, text=True)
+    run = subprocess.run(
+        [str(host), str(fmu_dir), str(_task_csv(tmp_path / "task.csv", task)), "-o", str(out)],
+        capture_output=True,
+        text=True,
+    )
     assert run.returncode == 0, run.stderr
     table = pd.read_csv(out)
     assert list(table.columns) == ["time"] + OUTPUT_NAMES
@@ -967,12 +1130,17 @@ def test_c_host_reports_a_bad_task_file(fmu_dir, host, tmp_path):
 
 
 def _wine() -> str | None:
-    return shutil.which("wine64") or shutil.which("wine") or next(
-        (p for p in ("/usr/lib/wine/wine64",) if os.access(p, os.X_OK)), None)
+    return (
+        shutil.which("wine64")
+        or shutil.which("wine")
+        or next((p for p in ("/usr/lib/wine/wine64",) if os.access(p, os.X_OK)), None)
+    )
 
 
-@pytest.mark.skipif(_wine() is None, reason="Wine is not installed (Debian: wine64, which make system-deps installs): "
-                                            "the Windows binary was not run")
+@pytest.mark.skipif(
+    _wine() is None,
+    reason="Wine is not installed (Debian: wine64, which make system-deps installs): the Windows binary was not run",
+)
 def test_windows_binary_under_wine_cosimulates_as_the_linux_binary(fmu_dir, host, tmp_path):
     """The C host cross-compiled for Windows the same way as the FMU, run under Wine on binaries/win64 (one
     Wine start): the dynamic reach with the state saved, serialized and restored halfway, against the Linux
@@ -981,18 +1149,47 @@ def test_windows_binary_under_wine_cosimulates_as_the_linux_binary(fmu_dir, host
     exe = tmp_path / "fmu_host.exe"
     # run outside the checkout: zig names its C library sources relative to the working directory when it can,
     # and worktrees with the same relative .venv path would then invalidate each other's cache entries
-    subprocess.run([sys.executable, "-m", "ziglang", "cc", "-target", "x86_64-windows-gnu", "-std=c99", "-Wall",
-                    "-Wextra", "-Werror", "-pedantic", "-O2", f"-I{fmi2_headers_dir()}", str(HOST_SOURCE), "-o",
-                    str(exe)], check=True, cwd=tmp_path)
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "ziglang",
+            "cc",
+            "-target",
+            "x86_64-windows-gnu",
+            "-std=c99",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-pedantic",
+            "-O2",
+            f"-I{fmi2_headers_dir()}",
+            str(HOST_SOURCE),
+            "-o",
+            str(exe),
+        ],
+        check=True,
+        cwd=tmp_path,
+    )
     task = _task_csv(tmp_path / "task.csv", reach_task(load_N=-40.0))
-    linux = subprocess.run([str(host), str(fmu_dir), str(task), "-o", str(tmp_path / "linux.csv")],
-                           capture_output=True, text=True)
+    linux = subprocess.run(
+        [str(host), str(fmu_dir), str(task), "-o", str(tmp_path / "linux.csv")], capture_output=True, text=True
+    )
     assert linux.returncode == 0, linux.stderr
-    env = {**os.environ, "WINEPREFIX": str(tmp_path / "wine"), "WINEDEBUG": "-all",
-           "WINEDLLOVERRIDES": "mscoree,mshtml="}  # no Mono or Gecko installer in the new prefix
+    env = {
+        **os.environ,
+        "WINEPREFIX": str(tmp_path / "wine"),
+        "WINEDEBUG": "-all",
+        "WINEDLLOVERRIDES": "mscoree,mshtml=",
+    }  # no Mono or Gecko installer in the new prefix
     env.pop("DISPLAY", None)
-    windows = subprocess.run([_wine(), str(exe), str(fmu_dir), str(task), "-o", str(tmp_path / "windows.csv")],
-                             capture_output=True, text=True, env=env, timeout=300)
+    windows = subprocess.run(
+        [_wine(), str(exe), str(fmu_dir), str(task), "-o", str(tmp_path / "windows.csv")],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+    )
     assert windows.returncode == 0, windows.stdout + windows.stderr
     expected, actual = pd.read_csv(tmp_path / "linux.csv"), pd.read_csv(tmp_path / "windows.csv")
     assert list(actual.columns) == list(expected.columns) and len(actual) == len(expected) == len(reach_task())
@@ -1014,10 +1211,26 @@ def test_windows_binary_under_wine_cosimulates_as_the_linux_binary(fmu_dir, host
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed (make system-deps)")
 def test_c_host_under_valgrind_has_no_leaks_or_invalid_accesses(fmu_dir, host, tmp_path):
     task = reach_task(n_frames=5)
-    run = subprocess.run(["valgrind", "--leak-check=full", "--show-leak-kinds=definite,indirect,possible",
-                          "--errors-for-leak-kinds=definite,indirect,possible", "--error-exitcode=99", str(host),
-                          str(fmu_dir), str(_task_csv(tmp_path / "task.csv", task)), "-o", str(tmp_path / "o.csv"),
-                          "--set", "stature=1.6", "--set", "sex=1"], capture_output=True, text=True)
+    run = subprocess.run(
+        [
+            "valgrind",
+            "--leak-check=full",
+            "--show-leak-kinds=definite,indirect,possible",
+            "--errors-for-leak-kinds=definite,indirect,possible",
+            "--error-exitcode=99",
+            str(host),
+            str(fmu_dir),
+            str(_task_csv(tmp_path / "task.csv", task)),
+            "-o",
+            str(tmp_path / "o.csv"),
+            "--set",
+            "stature=1.6",
+            "--set",
+            "sex=1",
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert run.returncode == 0, run.stderr[-3000:]
     assert "ERROR SUMMARY: 0 errors" in run.stderr
     assert "All heap blocks were freed" in run.stderr

@@ -6,10 +6,10 @@ import dataclasses
 
 import numpy as np
 import pytest
+from support import make_task
 
 import shoulder_fmu as sf
 from shoulder_fmu import _native as nat
-from support import make_task
 
 SUBJECT = sf.Subject.percentile("50M")
 MUSCLE_COLUMNS = [f"muscle_{name}_N" for name in nat.MUSCLES]
@@ -23,8 +23,14 @@ def postures():
         dict(shoulder_plane_of_elevation_deg=0, shoulder_elevation_deg=90, elbow_flexion_deg=0, hand_force_z_N=-10),
         dict(shoulder_plane_of_elevation_deg=20, shoulder_elevation_deg=30, elbow_flexion_deg=90, hand_force_y_N=25),
         dict(shoulder_plane_of_elevation_deg=100, shoulder_elevation_deg=130, elbow_flexion_deg=30, hand_force_z_N=-5),
-        dict(shoulder_plane_of_elevation_deg=70, shoulder_elevation_deg=10, elbow_flexion_deg=80, shoulder_axial_rotation_deg=30,
-             hand_force_z_N=-60, hand_moment_y_Nm=1.0),
+        dict(
+            shoulder_plane_of_elevation_deg=70,
+            shoulder_elevation_deg=10,
+            elbow_flexion_deg=80,
+            shoulder_axial_rotation_deg=30,
+            hand_force_z_N=-60,
+            hand_moment_y_Nm=1.0,
+        ),
     ]
     task = make_task(n=len(rows), dt=1.0)
     for i, row in enumerate(rows):
@@ -55,7 +61,9 @@ def test_arm_equilibrium_recomputed_from_the_geometry(native):
     _, _, geometry = model.run_geometry(core_inputs(task, model.options))
     for k in range(len(task)):
         g, row = geometry[k], native.iloc[k]
-        force = row[[f"shoulder_force_{a}_N" for a in "xyz"]].to_numpy(float) - row[[f"gh_force_{a}_N" for a in "xyz"]].to_numpy(float)
+        force = row[[f"shoulder_force_{a}_N" for a in "xyz"]].to_numpy(float) - row[
+            [f"gh_force_{a}_N" for a in "xyz"]
+        ].to_numpy(float)
         moment = row[[f"shoulder_moment_{a}_Nm" for a in "xyz"]].to_numpy(float).copy()
         tension = row[[f"muscle_{name}_N" for name in nat.MUSCLES]].to_numpy(float)
         on_arm = g["muscle_wrench"][:, 0]  # force and moment about GH of a unit tension, on the arm
@@ -84,8 +92,14 @@ def test_osqp_converges_through_a_forward_reach():
     """The frames of a reach that once ended OSQP's ADMM at its iteration limit (the costs span five orders of
     magnitude): every frame converges and agrees with native."""
     s = np.linspace(0.0, 1.0, 8)
-    task = make_task(n=len(s), dt=0.1, shoulder_plane_of_elevation_deg=90.0, shoulder_elevation_deg=5 + 85 * s,
-                     elbow_flexion_deg=90 - 80 * s, hand_force_z_N=-20.0)
+    task = make_task(
+        n=len(s),
+        dt=0.1,
+        shoulder_plane_of_elevation_deg=90.0,
+        shoulder_elevation_deg=5 + 85 * s,
+        elbow_flexion_deg=90 - 80 * s,
+        hand_force_z_N=-20.0,
+    )
     native = sf.analyze(task, SUBJECT, sf.Options(dynamics=False))
     reference = sf.analyze(task, SUBJECT, sf.Options(dynamics=False, solver="osqp"))
     assert (reference.solver_status == 0).all()
@@ -96,8 +110,9 @@ def test_an_inaccurate_reference_solution_is_a_warning_status_not_a_crash(monkey
     from shoulder_fmu import solvers
 
     solve = solvers.solve
-    monkeypatch.setattr(solvers, "solve", lambda problem, backend: dataclasses.replace(solve(problem, backend),
-                                                                                       status="inaccurate"))
+    monkeypatch.setattr(
+        solvers, "solve", lambda problem, backend: dataclasses.replace(solve(problem, backend), status="inaccurate")
+    )
     result = sf.analyze(postures().iloc[:2], SUBJECT, sf.Options(dynamics=False, solver="cvxpy"))
     assert (result.solver_status == 1).all()
     assert (result.equilibrium_residual_N < 1e-6).all()
@@ -105,8 +120,14 @@ def test_an_inaccurate_reference_solution_is_a_warning_status_not_a_crash(monkey
 
 def reach(plane_deg, loads=(0, 20, 40)):
     """A reach held at 90 deg elevation with a straight arm, in the given plane, holding downward loads."""
-    return make_task(n=len(loads), dt=1.0, shoulder_plane_of_elevation_deg=plane_deg, shoulder_elevation_deg=80,
-                     elbow_flexion_deg=10, hand_force_z_N=-np.asarray(loads, float))
+    return make_task(
+        n=len(loads),
+        dt=1.0,
+        shoulder_plane_of_elevation_deg=plane_deg,
+        shoulder_elevation_deg=80,
+        elbow_flexion_deg=10,
+        hand_force_z_N=-np.asarray(loads, float),
+    )
 
 
 @pytest.mark.parametrize("plane", [90, 45], ids=["forward", "diagonal"])
@@ -123,8 +144,9 @@ def test_gh_force_is_inside_the_cone_and_a_lower_multiplier_never_lowers_muscle_
 
 def test_abduction_agonists_grow_with_the_hand_load():
     loads = np.arange(0, 61, 10)
-    task = make_task(n=len(loads), dt=1.0, shoulder_plane_of_elevation_deg=0, shoulder_elevation_deg=70,
-                     hand_force_z_N=-loads)
+    task = make_task(
+        n=len(loads), dt=1.0, shoulder_plane_of_elevation_deg=0, shoulder_elevation_deg=70, hand_force_z_N=-loads
+    )
     result = sf.analyze(task, SUBJECT, sf.Options(dynamics=False))
     for muscle in ("middle_deltoid", "supraspinatus"):
         force = result[f"muscle_{muscle}_N"].to_numpy()
@@ -133,7 +155,9 @@ def test_abduction_agonists_grow_with_the_hand_load():
 
 
 def test_a_load_beyond_capacity_is_flagged_with_finite_numbers():
-    task = make_task(n=2, dt=1.0, shoulder_plane_of_elevation_deg=90, shoulder_elevation_deg=90, hand_force_z_N=[-20, -900])
+    task = make_task(
+        n=2, dt=1.0, shoulder_plane_of_elevation_deg=90, shoulder_elevation_deg=90, hand_force_z_N=[-20, -900]
+    )
     result = sf.analyze(task, SUBJECT, sf.Options(dynamics=False))
     assert result.capacity_exceeded.tolist() == [0, 1]
     assert np.isfinite(result.drop(columns="time_s").to_numpy()).all()
@@ -171,4 +195,6 @@ def test_stability_coefficients_rebuild_the_gh_force_from_the_cone_edges(native)
         edges = -normal + ratios[:, None] * (np.cos(a)[:, None] * superior + np.sin(a)[:, None] * anterior)
         c = native.loc[k, [f"stability_coefficient_{i}_N" for i in range(1, 9)]].to_numpy(float)
         assert (c >= -1e-9).all()
-        np.testing.assert_allclose(c @ edges, native.loc[k, [f"gh_force_{a}_N" for a in "xyz"]].to_numpy(float), atol=1e-6)
+        np.testing.assert_allclose(
+            c @ edges, native.loc[k, [f"gh_force_{a}_N" for a in "xyz"]].to_numpy(float), atol=1e-6
+        )

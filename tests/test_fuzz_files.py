@@ -6,7 +6,6 @@ import importlib.util
 import sys
 
 import pytest
-
 from support import REPO
 
 spec = importlib.util.spec_from_file_location("fuzz_readers", REPO / "tools" / "fuzz_readers.py")

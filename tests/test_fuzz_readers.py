@@ -8,6 +8,7 @@ import warnings
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from support import DATA, REPO, make_task
 
 import shoulder_fmu as sf
 from shoulder_fmu.adapters.jack import load_mapping, read_bvh_task, read_process_simulate, write_bvh_task
@@ -16,9 +17,8 @@ from shoulder_fmu.formats import read_task_any
 from shoulder_fmu.formats.c3d import read_c3d
 from shoulder_fmu.formats.markers import markers_to_task
 from shoulder_fmu.formats.opensim import read_mot_task
-from shoulder_fmu.writers import write_table
 from shoulder_fmu.formats.trc import read_trc
-from support import DATA, REPO, make_task
+from shoulder_fmu.writers import write_table
 
 FIXTURES = REPO / "tests" / "fixtures" / "3dsspp"
 
@@ -35,16 +35,26 @@ def _seeds() -> dict[str, bytes]:
     seeds["batch"] = (FIXTURES / "lift_english.txt").read_bytes()
     seeds["export"] = (FIXTURES / "shelf_metric.exp").read_text().splitlines()[0].encode()
     columns = sorted(load_mapping().sources("right"))
-    seeds["ps"] = ("time_s," + ",".join(f"{c}_rad" for c in columns) + "\n"
-                   + "".join(f"{t}," + ",".join(["0.3"] * len(columns)) + "\n" for t in (0, 0.1))).encode()
+    seeds["ps"] = (
+        "time_s,"
+        + ",".join(f"{c}_rad" for c in columns)
+        + "\n"
+        + "".join(f"{t}," + ",".join(["0.3"] * len(columns)) + "\n" for t in (0, 0.1))
+    ).encode()
     seeds["mapping"] = (REPO / "shoulder_fmu" / "formats" / "default_mapping.toml").read_bytes()
     return seeds
 
 
 SEEDS = _seeds()
 READERS = {
-    "batch": read_batch, "export": read_export, "mot": read_mot_task, "trc": lambda p: markers_to_task(read_trc(p)),
-    "bvh": read_bvh_task, "ps": read_process_simulate, "mapping": load_mapping, "c3d": read_c3d,
+    "batch": read_batch,
+    "export": read_export,
+    "mot": read_mot_task,
+    "trc": lambda p: markers_to_task(read_trc(p)),
+    "bvh": read_bvh_task,
+    "ps": read_process_simulate,
+    "mapping": load_mapping,
+    "c3d": read_c3d,
 }
 SEED_OF = {"c3d": "trc"}
 
@@ -56,9 +66,32 @@ def mutated(draw, seed: bytes):
         kind = draw(st.sampled_from(["cut", "delete", "insert", "replace", "duplicate"]))
         i = draw(st.integers(0, max(len(data) - 1, 0)))
         j = draw(st.integers(i, min(len(data), i + 40)))
-        junk = draw(st.one_of(st.binary(max_size=12),
-                              st.sampled_from([b"#", b",", b"\t", b"\n", b" ", b"nan", b"-", b"1e999", b"{", b"}",
-                                               b"\"", b"=", b"seg ang", b"JOA", b"0", b"ROOT", b"endheader"])))
+        junk = draw(
+            st.one_of(
+                st.binary(max_size=12),
+                st.sampled_from(
+                    [
+                        b"#",
+                        b",",
+                        b"\t",
+                        b"\n",
+                        b" ",
+                        b"nan",
+                        b"-",
+                        b"1e999",
+                        b"{",
+                        b"}",
+                        b'"',
+                        b"=",
+                        b"seg ang",
+                        b"JOA",
+                        b"0",
+                        b"ROOT",
+                        b"endheader",
+                    ]
+                ),
+            )
+        )
         if kind == "cut":
             del data[i:]
         elif kind == "delete":

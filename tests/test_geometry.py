@@ -7,6 +7,7 @@ import csv
 import numpy as np
 import pandas as pd
 import pytest
+from support import DATA, REPO, make_task
 
 from shoulder_fmu import _native as nat
 from shoulder_fmu import geometry
@@ -15,7 +16,6 @@ from shoulder_fmu.authoring.osim import Model
 from shoulder_fmu.errors import InputError
 from shoulder_fmu.model import Options, ShoulderModel
 from shoulder_fmu.subject import Subject
-from support import DATA, REPO, make_task
 
 Q = {row["name"]: i for i, row in enumerate(nat.INPUTS[: nat.NQ])}
 PARAMETERS = REPO / "shoulder_fmu" / "data" / "geometry_parameters.csv"
@@ -44,9 +44,14 @@ def sweep():
         for elevation in (5, 35, 65, 95, 125, 155):
             for axial in (-40, 0, 40):
                 for elbow in (10, 70, 120):
-                    yield {**trunk, "shoulder_plane_of_elevation": np.radians(plane),
-                           "shoulder_elevation": np.radians(elevation), "shoulder_axial_rotation": np.radians(axial),
-                           "elbow_flexion": np.radians(elbow), "forearm_pronation": np.radians(20)}
+                    yield {
+                        **trunk,
+                        "shoulder_plane_of_elevation": np.radians(plane),
+                        "shoulder_elevation": np.radians(elevation),
+                        "shoulder_axial_rotation": np.radians(axial),
+                        "elbow_flexion": np.radians(elbow),
+                        "forearm_pronation": np.radians(20),
+                    }
 
 
 COORDINATES = ("shoulder_plane_of_elevation", "shoulder_elevation", "shoulder_axial_rotation", "elbow_flexion")
@@ -77,8 +82,11 @@ def test_moment_arms_are_minus_the_length_derivatives():
             fd = (g["muscle_length"][1] - g["muscle_length"][2]) / (2 * h)
             # a path whose obstacle shrank to an attachment inside it (flag 2) has a posture-dependent obstacle; one
             # whose set of wraps changes within the step (its drawn points change in number) is left out too
-            same_wrap = ((g["muscle_wrapped"][1] == g["muscle_wrapped"][2]) & np.all(g["muscle_wrapped"] < 2, axis=0)
-                         & (g["muscle_npath"][1] == g["muscle_npath"][2]))
+            same_wrap = (
+                (g["muscle_wrapped"][1] == g["muscle_wrapped"][2])
+                & np.all(g["muscle_wrapped"] < 2, axis=0)
+                & (g["muscle_npath"][1] == g["muscle_npath"][2])
+            )
             err = np.abs(fd - predicted)[same_wrap]
             worst = max(worst, float(err.max()))
             # exact but for the ellipsoid wraps' integrated geodesics (RK4, about 1e-6 m/rad)
@@ -97,8 +105,12 @@ def test_elbow_and_axial_rotation_moment_arms_in_their_own_terms():
     humeral axial rotation the arm about the humerus long axis (the rhythm does not depend on it)."""
     model = ShoulderModel(Subject.percentile("50F"), Options(dynamics=False))
     h = 1e-5
-    base = {"shoulder_plane_of_elevation": 0.6, "shoulder_elevation": 1.0, "shoulder_axial_rotation": 0.2,
-            "elbow_flexion": 1.2}
+    base = {
+        "shoulder_plane_of_elevation": 0.6,
+        "shoulder_elevation": 1.0,
+        "shoulder_axial_rotation": 0.2,
+        "elbow_flexion": 1.2,
+    }
     for coordinate, articulation in (("elbow_flexion", 3), ("shoulder_axial_rotation", 2)):
         plus, minus = dict(base), dict(base)
         plus[coordinate] += h
@@ -133,22 +145,32 @@ def test_attachments_scale_with_the_subject():
     over 1735)."""
     big, small = Subject.percentile("95M"), Subject.percentile("5F")
     ratio_stature = big.stature_m / small.stature_m
-    ratio = {"thorax": ratio_stature, "clavicle": ratio_stature, "scapula": ratio_stature,
-             "humerus": (281.7 / 1741 * big.stature_m) / (275.1 / 1735 * small.stature_m),
-             "forearm": (268.9 / 1741 * big.stature_m) / (264.3 / 1735 * small.stature_m)}
+    ratio = {
+        "thorax": ratio_stature,
+        "clavicle": ratio_stature,
+        "scapula": ratio_stature,
+        "humerus": (281.7 / 1741 * big.stature_m) / (275.1 / 1735 * small.stature_m),
+        "forearm": (268.9 / 1741 * big.stature_m) / (264.3 / 1735 * small.stature_m),
+    }
     posture = {"shoulder_plane_of_elevation": 0.4, "shoulder_elevation": 0.9, "elbow_flexion": 0.8}
     locals_ = []
     for subject in (big, small):
         model = ShoulderModel(subject, Options(dynamics=False))
         table = model.muscles()
-        bodies = [(nat.BODIES.index(o), nat.BODIES.index(n)) for o, n in
-                  zip(table["origin_body"], table["insertion_body"])]
+        bodies = [
+            (nat.BODIES.index(o), nat.BODIES.index(n)) for o, n in zip(table["origin_body"], table["insertion_body"])
+        ]
         locals_.append(local_attachments(run(model, [posture])[1][0], bodies))
     for i, name in enumerate(nat.MUSCLES):
         for e in range(2):
             body = nat.BODIES[bodies[i][e]]
-            np.testing.assert_allclose(locals_[0][i, e], ratio[body] * locals_[1][i, e], rtol=1e-9, atol=1e-12,
-                                       err_msg=f"{name} end {e} on the {body}")
+            np.testing.assert_allclose(
+                locals_[0][i, e],
+                ratio[body] * locals_[1][i, e],
+                rtol=1e-9,
+                atol=1e-12,
+                err_msg=f"{name} end {e} on the {body}",
+            )
 
 
 def measured(trial):
@@ -171,8 +193,11 @@ def test_rhythm_reproduces_the_held_out_trial(trial):
     """The core, given the measured humerothoracic plane and elevation of a trial left out of the fit, predicts
     the measured girdle angles about as well as it fits the trials it was fitted on."""
     angles = measured(trial)
-    task = make_task(len(angles), shoulder_plane_of_elevation_deg=np.degrees(angles[:, 0]),
-                     shoulder_elevation_deg=np.degrees(angles[:, 1]))
+    task = make_task(
+        len(angles),
+        shoulder_plane_of_elevation_deg=np.degrees(angles[:, 0]),
+        shoulder_elevation_deg=np.degrees(angles[:, 1]),
+    )
     g = geometry.compute(task, Subject.percentile("50M"), Options(dynamics=False)).girdle_angles()
     fitted = fit_rms()
     report = []
@@ -186,10 +211,16 @@ def test_rhythm_reproduces_the_held_out_trial(trial):
 
 
 def ribcage_parameters(stature):
-    values = {r["parameter"]: np.array([float(v) for v in r["value"].split()]) for r in csv.DictReader(PARAMETERS.open())}
+    values = {
+        r["parameter"]: np.array([float(v) for v in r["value"].split()]) for r in csv.DictReader(PARAMETERS.open())
+    }
     thorax = float(values["thorax_length_over_stature"][0]) * stature
-    return (values["ribcage_centre"] * thorax, values["ribcage_axes"].reshape(3, 3), values["ribcage_radii"] * thorax,
-            values["contact_level"].reshape(2, 2))
+    return (
+        values["ribcage_centre"] * thorax,
+        values["ribcage_axes"].reshape(3, 3),
+        values["ribcage_radii"] * thorax,
+        values["contact_level"].reshape(2, 2),
+    )
 
 
 def test_scapula_never_penetrates_the_ribcage():
@@ -197,9 +228,16 @@ def test_scapula_never_penetrates_the_ribcage():
     here from the committed parameter table: the ellipsoid of the thoracoscapular model's scapulothoracic joint)."""
     subject = Subject.percentile("50M")
     model = ShoulderModel(subject, Options(dynamics=False))
-    postures = [{"shoulder_plane_of_elevation": np.radians(p), "shoulder_elevation": np.radians(e),
-                 "trunk_flexion": np.radians(t)}
-                for p in range(-90, 181, 15) for e in range(0, 181, 10) for t in (0, 45)]
+    postures = [
+        {
+            "shoulder_plane_of_elevation": np.radians(p),
+            "shoulder_elevation": np.radians(e),
+            "trunk_flexion": np.radians(t),
+        }
+        for p in range(-90, 181, 15)
+        for e in range(0, 181, 10)
+        for t in (0, 45)
+    ]
     _, g = run(model, postures)
     centre, axes, radii, band = ribcage_parameters(subject.stature_m)
     thorax = nat.BODIES.index("thorax")
@@ -218,8 +256,14 @@ def test_length_and_moment_arm_are_continuous_through_the_onset_of_wrapping():
     model = ShoulderModel(Subject.percentile("50M"), Options(dynamics=False))
     elevation = np.radians(np.arange(0.0, 180.0, 0.05))
     step = elevation[1] - elevation[0]
-    postures = [{"shoulder_plane_of_elevation": np.radians(30), "shoulder_elevation": e,
-                 "shoulder_axial_rotation": np.radians(20)} for e in elevation]
+    postures = [
+        {
+            "shoulder_plane_of_elevation": np.radians(30),
+            "shoulder_elevation": e,
+            "shoulder_axial_rotation": np.radians(20),
+        }
+        for e in elevation
+    ]
     _, g = run(model, postures)
     onsets = 0
     for i, name in enumerate(nat.MUSCLES):
@@ -236,8 +280,13 @@ def test_length_and_moment_arm_are_continuous_through_the_onset_of_wrapping():
 
 
 def test_left_side_is_the_mirror_image():
-    posture = {"shoulder_plane_of_elevation": 0.5, "shoulder_elevation": 1.1, "elbow_flexion": 0.7,
-               "trunk_lateral_bend": 0.1, "trunk_axial_rotation": 0.2}
+    posture = {
+        "shoulder_plane_of_elevation": 0.5,
+        "shoulder_elevation": 1.1,
+        "elbow_flexion": 0.7,
+        "trunk_lateral_bend": 0.1,
+        "trunk_axial_rotation": 0.2,
+    }
     mirrored = dict(posture, trunk_lateral_bend=-0.1, trunk_axial_rotation=-0.2)
     right = run(ShoulderModel(Subject.percentile("50M"), Options(dynamics=False)), [posture])[1][0]
     left = run(ShoulderModel(Subject.percentile("50M"), Options(side="left", dynamics=False)), [mirrored])[1][0]
@@ -246,15 +295,17 @@ def test_left_side_is_the_mirror_image():
         np.testing.assert_allclose(left[field], right[field] * flip, atol=1e-12, err_msg=field)
     np.testing.assert_allclose(left["moment_arm"], right["moment_arm"] * -flip, atol=1e-12)
     # the anatomical elbow flexion moment arm is the same on both sides
-    np.testing.assert_allclose(left["moment_arm"][:, 3] @ left["elbow_axis"], right["moment_arm"][:, 3] @ right["elbow_axis"],
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        left["moment_arm"][:, 3] @ left["elbow_axis"], right["moment_arm"][:, 3] @ right["elbow_axis"], atol=1e-12
+    )
     np.testing.assert_allclose(left["muscle_length"], right["muscle_length"], atol=1e-12)
     np.testing.assert_allclose(left["girdle"], right["girdle"], atol=1e-12)
 
 
 def test_python_api_tables():
-    task = make_task(3, shoulder_plane_of_elevation_deg=[0, 45, 90], shoulder_elevation_deg=[10, 60, 120],
-                     elbow_flexion_deg=90)
+    task = make_task(
+        3, shoulder_plane_of_elevation_deg=[0, 45, 90], shoulder_elevation_deg=[10, 60, 120], elbow_flexion_deg=90
+    )
     g = geometry.compute(task, Subject.percentile("50F"))
     centres = g.joint_centres()
     assert list(centres.columns[:4]) == ["time_s", "sc_x_m", "sc_y_m", "sc_z_m"]
@@ -301,7 +352,11 @@ def test_girdle_motion_enters_the_inertial_loads():
         assert np.all(status == nat.OK) and np.all(g["ribcage_correction"] == 0)
         joints = {n: xyz(out, f"{n}_position") for n in ("gh", "elbow", "wrist", "grip")}
         inertial = np.zeros(3)
-        for name, (a, b) in {"upper_arm": ("gh", "elbow"), "forearm": ("elbow", "wrist"), "hand": ("wrist", "grip")}.items():
+        for name, (a, b) in {
+            "upper_arm": ("gh", "elbow"),
+            "forearm": ("elbow", "wrist"),
+            "hand": ("wrist", "grip"),
+        }.items():
             com = joints[a] + (joints[b] - joints[a]) * seg.loc[name, "com_m"] / seg.loc[name, "length_m"]
             acc = (com[2] - 2 * com[1] + com[0]) / dt**2
             inertial -= seg.loc[name, "mass_kg"] * acc
@@ -324,8 +379,13 @@ def test_rhythm_is_continuous_at_zero_elevation_and_across_the_plane_wrap():
     near = run(model, [{"shoulder_plane_of_elevation": p, "shoulder_elevation": e} for p in planes])[1]
     assert np.abs(near["girdle"] - at_zero["girdle"]).max() < 2 * e  # |d girdle / d elevation| below 2
     assert np.isfinite(near["muscle_length"]).all() and np.isfinite(near["moment_arm"]).all()
-    wrap = run(model, [{"shoulder_plane_of_elevation": np.radians(p), "shoulder_elevation": 1.0}
-                       for p in (-180.0, 180.0, -179.99, 179.99)])[1]
+    wrap = run(
+        model,
+        [
+            {"shoulder_plane_of_elevation": np.radians(p), "shoulder_elevation": 1.0}
+            for p in (-180.0, 180.0, -179.99, 179.99)
+        ],
+    )[1]
     np.testing.assert_allclose(wrap["girdle"][0], wrap["girdle"][1], atol=1e-12)
     np.testing.assert_allclose(wrap["muscle_length"][0], wrap["muscle_length"][1], atol=1e-12)
     assert np.abs(wrap["girdle"][2] - wrap["girdle"][3]).max() < 1e-3

@@ -2,17 +2,17 @@
 kinematics of the source models. (The muscle paths are compared with OpenSim's in tests/test_paths.py, on the
 reference OpenSim wrote, without needing OpenSim.)"""
 
-
 import numpy as np
 import pytest
+from support import DATA
 
 from shoulder_fmu.authoring import geometry as authoring
 from shoulder_fmu.authoring.osim import Model
 from shoulder_fmu.authoring.source_paths import quiet_opensim
-from support import DATA
 
 pytest.importorskip("opensim")
 osim = quiet_opensim()
+
 
 def opensim_model(path):
     model = osim.Model(str(path))

@@ -22,11 +22,11 @@ levator scapulae and the rhomboids downward.
 
 import numpy as np
 import pytest
+from support import make_task
 
 import shoulder_fmu as sf
 from shoulder_fmu import _native as nat
 from shoulder_fmu.geometry import compute
-from support import make_task
 
 SC, AC = nat.ARTICULATIONS.index("sc"), nat.ARTICULATIONS.index("ac")
 THORAX, SCAPULA = nat.BODIES.index("thorax"), nat.BODIES.index("scapula")
@@ -38,9 +38,17 @@ def geometry():
     plane = [0, 0, 90, 30, 60, -30]
     elevation = [0, 90, 90, 150, 45, 30]
     axial = [0, 0, -30, 0, 40, -40]
-    task = make_task(n=len(plane), dt=1.0, shoulder_plane_of_elevation_deg=plane, shoulder_elevation_deg=elevation,
-                     shoulder_axial_rotation_deg=axial)
-    return [compute(task, s, sf.Options(dynamics=False)) for s in (sf.Subject.percentile("5F"), sf.Subject.percentile("95M"))]
+    task = make_task(
+        n=len(plane),
+        dt=1.0,
+        shoulder_plane_of_elevation_deg=plane,
+        shoulder_elevation_deg=elevation,
+        shoulder_axial_rotation_deg=axial,
+    )
+    return [
+        compute(task, s, sf.Options(dynamics=False))
+        for s in (sf.Subject.percentile("5F"), sf.Subject.percentile("95M"))
+    ]
 
 
 def _per_frame(g, muscle: str, articulation: int, axis) -> np.ndarray:

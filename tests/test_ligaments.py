@@ -5,12 +5,12 @@ the optimum, and the arm's balance recomputed from the geometry includes the cor
 
 import numpy as np
 import pytest
+from support import make_task
 
 import shoulder_fmu as sf
 from shoulder_fmu import _native as nat
 from shoulder_fmu.analysis import core_inputs
 from shoulder_fmu.task import validate_task
-from support import make_task
 
 SUBJECT = sf.Subject.percentile("50M")
 LIGAMENTS = [c for c in sf.analysis.OUTPUT_COLUMNS if c.startswith("ligament_")]
@@ -25,8 +25,13 @@ def postures():
         dict(shoulder_plane_of_elevation_deg=0, shoulder_elevation_deg=90, hand_force_z_N=-20),
         dict(shoulder_plane_of_elevation_deg=30, shoulder_elevation_deg=140, elbow_flexion_deg=30, hand_force_z_N=-10),
         dict(shoulder_plane_of_elevation_deg=-60, shoulder_elevation_deg=40, elbow_flexion_deg=90, hand_force_y_N=-30),
-        dict(shoulder_plane_of_elevation_deg=60, shoulder_elevation_deg=20, shoulder_axial_rotation_deg=-40,
-             elbow_flexion_deg=90, hand_force_x_N=30),
+        dict(
+            shoulder_plane_of_elevation_deg=60,
+            shoulder_elevation_deg=20,
+            shoulder_axial_rotation_deg=-40,
+            elbow_flexion_deg=90,
+            hand_force_x_N=30,
+        ),
     ]
     task = make_task(n=len(rows), dt=1.0)
     for i, row in enumerate(rows):
@@ -81,7 +86,9 @@ def test_arm_balance_recomputed_from_the_geometry_includes_the_coracohumeral_lig
     used = 0
     for k in range(len(task)):
         g, row = geometry[k], with_ligaments.iloc[k]
-        force = row[[f"shoulder_force_{a}_N" for a in "xyz"]].to_numpy(float) - row[[f"gh_force_{a}_N" for a in "xyz"]].to_numpy(float)
+        force = row[[f"shoulder_force_{a}_N" for a in "xyz"]].to_numpy(float) - row[
+            [f"gh_force_{a}_N" for a in "xyz"]
+        ].to_numpy(float)
         moment = row[[f"shoulder_moment_{a}_Nm" for a in "xyz"]].to_numpy(float).copy()
         tension = row[MUSCLE_COLUMNS].to_numpy(float)
         force += tension @ g["muscle_wrench"][:, 0, :3]

@@ -5,13 +5,13 @@ box-handling trial converts and runs through the model end to end."""
 import numpy as np
 import pandas as pd
 import pytest
+from support import DATA, posed_frames, thorax_landmarks
 
 import shoulder_fmu as sf
 from shoulder_fmu.formats import read_task_any
 from shoulder_fmu.formats.c3d import read_c3d, write_c3d
 from shoulder_fmu.formats.markers import REED_GH_ANGLE_DEG, REED_GH_RATIO, Markers, markers_to_task
 from shoulder_fmu.formats.trc import read_trc, write_trc
-from support import DATA, posed_frames, thorax_landmarks
 
 TRIAL = DATA / "motion" / "pyomeca_box_handling" / "markers.trc"
 # the pyomeca lab: the worker faces -x, +z is up (so +y is the worker's right)
@@ -63,8 +63,19 @@ def posture_markers(rows, side):
         elbow = gh - 0.30 * H[:, 1]
         wrist = elbow - 0.26 * F[:, 1]
         knuckles = wrist - 0.08 * Hd[:, 1]
-        points = [ij, c7, px, t8, ac, elbow + 0.035 * H[:, 2], elbow - 0.035 * H[:, 2], wrist + 0.025 * F[:, 2],
-                  wrist - 0.025 * F[:, 2], knuckles + 0.03 * Hd[:, 2], knuckles - 0.03 * Hd[:, 2]]
+        points = [
+            ij,
+            c7,
+            px,
+            t8,
+            ac,
+            elbow + 0.035 * H[:, 2],
+            elbow - 0.035 * H[:, 2],
+            wrist + 0.025 * F[:, 2],
+            wrist - 0.025 * F[:, 2],
+            knuckles + 0.03 * Hd[:, 2],
+            knuckles - 0.03 * Hd[:, 2],
+        ]
         out[i] = (np.array(points) * mirror) @ LAB_FROM_GLOBAL.T
     return Markers(names, np.arange(len(rows)) / 100.0, out, 100.0, "synthetic")
 
@@ -74,15 +85,29 @@ def test_markers_on_a_known_posture_give_it_back(side):
     rng = np.random.default_rng(11)
     half = []
     for _ in range(6):
-        half.append(dict(trunk_flexion_deg=rng.uniform(-10, 40), trunk_lateral_bend_deg=rng.uniform(-15, 15),
-                         trunk_axial_rotation_deg=rng.uniform(-30, 30),
-                         shoulder_plane_of_elevation_deg=rng.uniform(-30, 120), shoulder_elevation_deg=rng.uniform(20, 120),
-                         shoulder_axial_rotation_deg=rng.uniform(-50, 50), elbow_flexion_deg=rng.uniform(10, 120),
-                         forearm_pronation_deg=rng.uniform(-60, 60), wrist_flexion_deg=rng.uniform(-40, 40),
-                         wrist_deviation_deg=rng.uniform(-20, 20)))
+        half.append(
+            dict(
+                trunk_flexion_deg=rng.uniform(-10, 40),
+                trunk_lateral_bend_deg=rng.uniform(-15, 15),
+                trunk_axial_rotation_deg=rng.uniform(-30, 30),
+                shoulder_plane_of_elevation_deg=rng.uniform(-30, 120),
+                shoulder_elevation_deg=rng.uniform(20, 120),
+                shoulder_axial_rotation_deg=rng.uniform(-50, 50),
+                elbow_flexion_deg=rng.uniform(10, 120),
+                forearm_pronation_deg=rng.uniform(-60, 60),
+                wrist_flexion_deg=rng.uniform(-40, 40),
+                wrist_deviation_deg=rng.uniform(-20, 20),
+            )
+        )
     # mirror-symmetric trunk pairs: the worker's mean heading is straight ahead, as the pipeline assumes
-    rows = half + [{**r, "trunk_lateral_bend_deg": -r["trunk_lateral_bend_deg"],
-                    "trunk_axial_rotation_deg": -r["trunk_axial_rotation_deg"]} for r in half]
+    rows = half + [
+        {
+            **r,
+            "trunk_lateral_bend_deg": -r["trunk_lateral_bend_deg"],
+            "trunk_axial_rotation_deg": -r["trunk_axial_rotation_deg"],
+        }
+        for r in half
+    ]
     read = markers_to_task(posture_markers(rows, side), side=side)
     expected = pd.DataFrame(rows)
     pd.testing.assert_frame_equal(read.task[expected.columns], expected, atol=1e-6, check_exact=False)
@@ -90,13 +115,31 @@ def test_markers_on_a_known_posture_give_it_back(side):
 
 
 def test_missing_markers_gaps_and_marker_errors(tmp_path):
-    rows = [dict.fromkeys(["trunk_flexion_deg", "trunk_lateral_bend_deg", "trunk_axial_rotation_deg",
-                           "shoulder_plane_of_elevation_deg", "shoulder_axial_rotation_deg", "forearm_pronation_deg",
-                           "wrist_flexion_deg", "wrist_deviation_deg"], 0.0)
-            | {"shoulder_elevation_deg": 30.0 + k, "elbow_flexion_deg": 40.0 + 2 * k} for k in range(30)]
+    rows = [
+        dict.fromkeys(
+            [
+                "trunk_flexion_deg",
+                "trunk_lateral_bend_deg",
+                "trunk_axial_rotation_deg",
+                "shoulder_plane_of_elevation_deg",
+                "shoulder_axial_rotation_deg",
+                "forearm_pronation_deg",
+                "wrist_flexion_deg",
+                "wrist_deviation_deg",
+            ],
+            0.0,
+        )
+        | {"shoulder_elevation_deg": 30.0 + k, "elbow_flexion_deg": 40.0 + 2 * k}
+        for k in range(30)
+    ]
     markers = posture_markers(rows, "right")
-    without = Markers([n for n in markers.names if n != "EPICl"], markers.time,
-                      np.delete(markers.positions, markers.names.index("EPICl"), axis=1), 100.0, "trial.trc")
+    without = Markers(
+        [n for n in markers.names if n != "EPICl"],
+        markers.time,
+        np.delete(markers.positions, markers.names.index("EPICl"), axis=1),
+        100.0,
+        "trial.trc",
+    )
     with pytest.raises(sf.InputError, match=r"trial.trc: missing marker\(s\) for the right arm: EL \(EL or EPICl"):
         markers_to_task(without)
     # one frame missing and one frame of a marker error (the radial styloid 10 cm off): filled, noted, recovered
@@ -132,7 +175,9 @@ def test_box_handling_elbow_angle_agrees_with_the_raw_markers(trial):
     p = lambda n: markers.positions[:, markers.names.index(n)]
     elbow, wrist = (p("EPICl") + p("EPICm")) / 2, (p("STYLr") + p("STYLu")) / 2
     upper, fore = elbow - p("ACRO_tip"), wrist - elbow
-    raw = np.degrees(np.arccos(np.sum(upper * fore, axis=1) / np.linalg.norm(upper, axis=1) / np.linalg.norm(fore, axis=1)))
+    raw = np.degrees(
+        np.arccos(np.sum(upper * fore, axis=1) / np.linalg.norm(upper, axis=1) / np.linalg.norm(fore, axis=1))
+    )
     # the GH centre lies below the acromion marker, which tilts the upper arm by a few degrees only
     assert np.abs(trial.task.elbow_flexion_deg - raw).max() < 6.0
 
@@ -175,22 +220,30 @@ def test_box_handling_trial_runs_through_the_model(trial):
     assert (moment < 10).all() and (moment > 0.5).all()
 
 
-GOOD_TRC = ("PathFileType\t4\t(X/Y/Z)\tm.trc\n"
-            "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n100\t100\t2\t2\tmm\n"
-            "Frame#\tTime\tA\t\t\tB\t\t\n\t\tX1\tY1\tZ1\tX2\tY2\tZ2\n\n"
-            "1\t0.00\t1\t2\t3\t4\t5\t6\n2\t0.01\t1\t2\t3\t4\t5\t6\n")
+GOOD_TRC = (
+    "PathFileType\t4\t(X/Y/Z)\tm.trc\n"
+    "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n100\t100\t2\t2\tmm\n"
+    "Frame#\tTime\tA\t\t\tB\t\t\n\t\tX1\tY1\tZ1\tX2\tY2\tZ2\n\n"
+    "1\t0.00\t1\t2\t3\t4\t5\t6\n2\t0.01\t1\t2\t3\t4\t5\t6\n"
+)
 
 
-@pytest.mark.parametrize("text, expected", [
-    ("Frame#\tTime\n", "line 1: the first line starts 'Frame#\\\\tTime': expected 'PathFileType'"),
-    (GOOD_TRC.replace("\t2\tmm", "\t3\tmm"), "line 4, field NumMarkers: 2 marker names on line 4 but NumMarkers is 3"),
-    (GOOD_TRC.replace("\tmm\n", "\tinch\n"), "line 3, field Units: units 'inch': expected mm, cm or m"),
-    (GOOD_TRC.replace("2\t0.01\t1\t2\t3\t4\t5\t6", "2\t0.01\t1\t2\t3\t4"), "line 8: 6 fields, expected 8"),
-    (GOOD_TRC.replace("2\t0.01\t1\t2", "2\t0.01\tone\t2"), "line 8, field A X: 'one' is not a number"),
-    (GOOD_TRC.replace("100\t100", "fast\t100"), "line 3, field DataRate: 'fast' is not a number"),
-    ("\n".join(GOOD_TRC.splitlines()[:3]) + "\n", "3 lines: a TRC file has 5 header lines"),
-    ("\n".join(GOOD_TRC.splitlines()[:6]) + "\n", "line 5: no frames after the header"),
-])
+@pytest.mark.parametrize(
+    "text, expected",
+    [
+        ("Frame#\tTime\n", "line 1: the first line starts 'Frame#\\\\tTime': expected 'PathFileType'"),
+        (
+            GOOD_TRC.replace("\t2\tmm", "\t3\tmm"),
+            "line 4, field NumMarkers: 2 marker names on line 4 but NumMarkers is 3",
+        ),
+        (GOOD_TRC.replace("\tmm\n", "\tinch\n"), "line 3, field Units: units 'inch': expected mm, cm or m"),
+        (GOOD_TRC.replace("2\t0.01\t1\t2\t3\t4\t5\t6", "2\t0.01\t1\t2\t3\t4"), "line 8: 6 fields, expected 8"),
+        (GOOD_TRC.replace("2\t0.01\t1\t2", "2\t0.01\tone\t2"), "line 8, field A X: 'one' is not a number"),
+        (GOOD_TRC.replace("100\t100", "fast\t100"), "line 3, field DataRate: 'fast' is not a number"),
+        ("\n".join(GOOD_TRC.splitlines()[:3]) + "\n", "3 lines: a TRC file has 5 header lines"),
+        ("\n".join(GOOD_TRC.splitlines()[:6]) + "\n", "line 5: no frames after the header"),
+    ],
+)
 def test_malformed_trc_files(tmp_path, text, expected):
     path = tmp_path / "bad.trc"
     path.write_text(text)

@@ -4,18 +4,25 @@ and bad columns are errors naming them."""
 
 import numpy as np
 import pytest
+from support import make_task
 
 import shoulder_fmu as sf
 from shoulder_fmu.task import GIRDLE_COLUMNS
-from support import make_task
 
 SUBJECT = sf.Subject.percentile("50M")
 
 
 def raise_task(n=101, dt=0.02):
     s = np.linspace(0.0, 1.0, n)
-    return make_task(n, dt=dt, shoulder_plane_of_elevation_deg=20 + 50 * s, shoulder_elevation_deg=10 + 100 * s,
-                     shoulder_axial_rotation_deg=-20, elbow_flexion_deg=40, hand_force_z_N=-30)
+    return make_task(
+        n,
+        dt=dt,
+        shoulder_plane_of_elevation_deg=20 + 50 * s,
+        shoulder_elevation_deg=10 + 100 * s,
+        shoulder_axial_rotation_deg=-20,
+        elbow_flexion_deg=40,
+        hand_force_z_N=-30,
+    )
 
 
 def with_girdle(task, girdle):
@@ -49,8 +56,11 @@ def test_a_measured_girdle_is_taken_as_given_and_moves_the_joint_centres():
     np.testing.assert_allclose(measured[[f"sc_position_{a}_m" for a in "xyz"]], sc, atol=1e-12)  # on the thorax
     # a lower clavicle lowers the AC joint and (the scapula hanging from it) the GH centre
     assert (measured["ac_position_z_m"] < rhythm["ac_position_z_m"] - 1e-3).all()
-    moved = np.linalg.norm(measured[[f"gh_position_{a}_m" for a in "xyz"]].to_numpy()
-                           - rhythm[[f"gh_position_{a}_m" for a in "xyz"]].to_numpy(), axis=1)
+    moved = np.linalg.norm(
+        measured[[f"gh_position_{a}_m" for a in "xyz"]].to_numpy()
+        - rhythm[[f"gh_position_{a}_m" for a in "xyz"]].to_numpy(),
+        axis=1,
+    )
     assert (moved > 3e-3).all()  # millimetres: the clavicle lowered by 5 deg lowers AC by ~1 cm
     assert (measured["equilibrium_residual_N"] < 1e-6).all()
 
@@ -68,10 +78,12 @@ def test_the_girdles_motion_accelerates_the_arm():
     # no low-pass: the girdle's derivatives are the recording's central differences
     result = sf.analyze(with_girdle(task, girdle), SUBJECT, sf.Options(filter_cutoff_hz=None))
     gh = result[[f"gh_position_{a}_m" for a in "xyz"]].to_numpy()
-    acceleration = (gh[2:] - 2 * gh[1:-1] + gh[:-2]) / dt ** 2
+    acceleration = (gh[2:] - 2 * gh[1:-1] + gh[:-2]) / dt**2
     arm_mass = sf.ShoulderModel(SUBJECT).segments()["mass_kg"].sum()
-    dynamic = (result[[f"shoulder_force_{a}_N" for a in "xyz"]].to_numpy()
-               - result[[f"shoulder_static_force_{a}_N" for a in "xyz"]].to_numpy())[1:-1]
+    dynamic = (
+        result[[f"shoulder_force_{a}_N" for a in "xyz"]].to_numpy()
+        - result[[f"shoulder_static_force_{a}_N" for a in "xyz"]].to_numpy()
+    )[1:-1]
     inner = slice(5, -5)  # away from the recording's ends, where the differences are one-sided
     np.testing.assert_allclose(dynamic[inner], -arm_mass * acceleration[inner], atol=0.02 * np.abs(dynamic).max())
     assert np.abs(dynamic).max() > 1.0  # the test is not trivially satisfied

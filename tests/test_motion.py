@@ -12,7 +12,7 @@ def test_central_differences_are_exact_for_a_quadratic():
     t = np.arange(20) * 0.01
     x = 3 + 2 * t - 5 * t**2
     xd, xdd = central_differences(x, 0.01)
-    np.testing.assert_allclose(xd, 2 - 10 * t, atol=1e-10)   # including the one-sided ends
+    np.testing.assert_allclose(xd, 2 - 10 * t, atol=1e-10)  # including the one-sided ends
     np.testing.assert_allclose(xdd, -10 * np.ones_like(t), atol=1e-6)
 
 
@@ -47,14 +47,16 @@ def test_derivatives_of_a_recorded_sine_match_the_analytic_ones():
     inner = slice(50, -50)
     w = 2 * np.pi
     np.testing.assert_allclose(qd[inner, 0], np.radians(30) * w * np.cos(w * t[inner]), atol=0.01 * np.radians(30) * w)
-    np.testing.assert_allclose(qdd[inner, 0], -np.radians(30) * w**2 * np.sin(w * t[inner]), atol=0.02 * np.radians(30) * w**2)
+    np.testing.assert_allclose(
+        qdd[inner, 0], -np.radians(30) * w**2 * np.sin(w * t[inner]), atol=0.02 * np.radians(30) * w**2
+    )
 
 
 def test_periodic_angles_are_unwrapped_before_and_wrapped_after():
     t = np.arange(0, 1, 0.01)
-    q = np.radians(np.where(np.arange(len(t)) % 2 == 0, 179.5, -179.5))   # jitter across the +-180 wrap
+    q = np.radians(np.where(np.arange(len(t)) % 2 == 0, 179.5, -179.5))  # jitter across the +-180 wrap
     qf, qd, _ = posture_derivatives(t, np.column_stack([q, q]), cutoff_hz=6.0, periodic=[True, False])
-    assert np.all(np.abs(qd[:, 0]) < 2.0)                # no spurious 360 deg jumps
+    assert np.all(np.abs(qd[:, 0]) < 2.0)  # no spurious 360 deg jumps
     assert np.all((qf[:, 0] > -np.pi) & (qf[:, 0] <= np.pi))
     assert np.abs(qf[30:-30, 1]).max() < np.radians(10)  # a non-periodic coordinate is not unwrapped: it averages to 0
 

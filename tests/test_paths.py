@@ -4,10 +4,10 @@ own paths computed by OpenSim on the core's bones (tests/reference, written by
 moment arms about the same axes: GH (elevation, plane, axial rotation), SC and AC (thorax axes), elbow."""
 
 import pytest
+from support import DATA, REPO
 
 from shoulder_fmu.authoring import geometry as authoring
 from shoulder_fmu.authoring import source_paths
-from support import DATA, REPO
 
 REFERENCE = REPO / "tests" / "reference"
 
@@ -35,14 +35,36 @@ def test_every_element_with_a_source_is_compared(comparison, authored):
     crossing_elbow = {"biceps_1", "biceps_2", "brachialis", "brachioradialis", "triceps_1", "triceps_2", "triceps_3"}
     assert set(comparison.element[comparison.axis == "elbow"]) == crossing_elbow
     crossing_gh = set(comparison.element[comparison.axis == "elevation"])
-    assert crossing_gh == {"biceps_1", "biceps_2", "triceps_1", "teres_major", "subscapularis_1", "subscapularis_2",
-                           "subscapularis_3", "teres_minor", "infraspinatus_1", "infraspinatus_2", "supraspinatus",
-                           "middle_deltoid", "anterior_deltoid", "posterior_deltoid", "coracobrachialis",
-                           "upper_latissimus_dorsi", "lower_latissimus_dorsi", "pectoralis_major_1",
-                           "pectoralis_major_2"}
+    assert crossing_gh == {
+        "biceps_1",
+        "biceps_2",
+        "triceps_1",
+        "teres_major",
+        "subscapularis_1",
+        "subscapularis_2",
+        "subscapularis_3",
+        "teres_minor",
+        "infraspinatus_1",
+        "infraspinatus_2",
+        "supraspinatus",
+        "middle_deltoid",
+        "anterior_deltoid",
+        "posterior_deltoid",
+        "coracobrachialis",
+        "upper_latissimus_dorsi",
+        "lower_latissimus_dorsi",
+        "pectoralis_major_1",
+        "pectoralis_major_2",
+    }
     # the girdle muscles about SC, those on the scapula also about AC
-    for name in ("trapezius_1", "trapezius_3", "rhomboid_major", "levator_scapulae", "lower_serratus_anterior",
-                 "pectoralis_minor"):
+    for name in (
+        "trapezius_1",
+        "trapezius_3",
+        "rhomboid_major",
+        "levator_scapulae",
+        "lower_serratus_anterior",
+        "pectoralis_minor",
+    ):
         axes = set(comparison.axis[comparison.element == name])
         assert {"sc_x", "sc_y", "sc_z"} <= axes, name
         assert name == "trapezius_1" or {"ac_x", "ac_y", "ac_z"} <= axes, name

@@ -10,19 +10,28 @@ import numpy as np
 import pandas as pd
 import pytest
 from scipy.optimize import least_squares
+from support import DATA, posed_frames, thorax_landmarks
 
 import shoulder_fmu as sf
 from shoulder_fmu.errors import InputWarning
 from shoulder_fmu.formats import read_task_any
 from shoulder_fmu.formats.c3d import read_c3d
 from shoulder_fmu.formats.markers import Markers, markers_to_task, select_subject
-from support import DATA, posed_frames, thorax_landmarks
 
 TENNIS = DATA / "motion" / "kineticstoolkit_tennis_2players" / "kinematics_tennis_serve_2players.c3d"
 NO_HAND = "[markers]\nhand = false\n"
-POSTURE = ["trunk_flexion_deg", "trunk_lateral_bend_deg", "trunk_axial_rotation_deg", "shoulder_plane_of_elevation_deg",
-           "shoulder_elevation_deg", "shoulder_axial_rotation_deg", "elbow_flexion_deg", "forearm_pronation_deg",
-           "wrist_flexion_deg", "wrist_deviation_deg"]
+POSTURE = [
+    "trunk_flexion_deg",
+    "trunk_lateral_bend_deg",
+    "trunk_axial_rotation_deg",
+    "shoulder_plane_of_elevation_deg",
+    "shoulder_elevation_deg",
+    "shoulder_axial_rotation_deg",
+    "elbow_flexion_deg",
+    "forearm_pronation_deg",
+    "wrist_flexion_deg",
+    "wrist_deviation_deg",
+]
 
 
 def pig_markers(rows, offset_mm=None, prefix="", elbow_width_mm=70.0, diameter_mm=14.0):
@@ -48,22 +57,50 @@ def pig_markers(rows, offset_mm=None, prefix="", elbow_width_mm=70.0, diameter_m
         wrist = elbow - 0.26 * F[:, 1]
         elb = elbow + (elbow_width_mm + diameter_mm) / 2000 * H[:, 2]  # the flexion axis is the humerus z axis
         fin = wrist - 0.08 * Hd[:, 1]
-        points = [ij, strn, c7, t10, c7 + [0.05, -0.1, -0.1], sho, gh - 0.12 * H[:, 1] + 0.04 * H[:, 2], elb,
-                  elbow - 0.1 * F[:, 1] + 0.03 * F[:, 2], wrist + 0.025 * F[:, 2], wrist - 0.025 * F[:, 2], fin]
+        points = [
+            ij,
+            strn,
+            c7,
+            t10,
+            c7 + [0.05, -0.1, -0.1],
+            sho,
+            gh - 0.12 * H[:, 1] + 0.04 * H[:, 2],
+            elb,
+            elbow - 0.1 * F[:, 1] + 0.03 * F[:, 2],
+            wrist + 0.025 * F[:, 2],
+            wrist - 0.025 * F[:, 2],
+            fin,
+        ]
         out[i] = points
     return Markers([prefix + n for n in names], np.arange(len(rows)) / 100.0, out, 100.0, "pig")
 
 
 def random_rows(n=10, seed=3):
     rng = np.random.default_rng(seed)
-    half = [dict(trunk_flexion_deg=rng.uniform(-10, 40), trunk_lateral_bend_deg=rng.uniform(-15, 15),
-                 trunk_axial_rotation_deg=rng.uniform(-30, 30), shoulder_plane_of_elevation_deg=rng.uniform(-30, 120),
-                 shoulder_elevation_deg=rng.uniform(20, 140), shoulder_axial_rotation_deg=rng.uniform(-50, 50),
-                 elbow_flexion_deg=rng.uniform(0, 130), forearm_pronation_deg=rng.uniform(-60, 60),
-                 wrist_flexion_deg=rng.uniform(-40, 40), wrist_deviation_deg=rng.uniform(-20, 20)) for _ in range(n)]
+    half = [
+        dict(
+            trunk_flexion_deg=rng.uniform(-10, 40),
+            trunk_lateral_bend_deg=rng.uniform(-15, 15),
+            trunk_axial_rotation_deg=rng.uniform(-30, 30),
+            shoulder_plane_of_elevation_deg=rng.uniform(-30, 120),
+            shoulder_elevation_deg=rng.uniform(20, 140),
+            shoulder_axial_rotation_deg=rng.uniform(-50, 50),
+            elbow_flexion_deg=rng.uniform(0, 130),
+            forearm_pronation_deg=rng.uniform(-60, 60),
+            wrist_flexion_deg=rng.uniform(-40, 40),
+            wrist_deviation_deg=rng.uniform(-20, 20),
+        )
+        for _ in range(n)
+    ]
     # mirror-symmetric trunk pairs: the mean heading straight ahead, as the pipeline takes the lab's forward
-    return half + [{**r, "trunk_lateral_bend_deg": -r["trunk_lateral_bend_deg"],
-                    "trunk_axial_rotation_deg": -r["trunk_axial_rotation_deg"]} for r in half]
+    return half + [
+        {
+            **r,
+            "trunk_lateral_bend_deg": -r["trunk_lateral_bend_deg"],
+            "trunk_axial_rotation_deg": -r["trunk_axial_rotation_deg"],
+        }
+        for r in half
+    ]
 
 
 @pytest.mark.parametrize("offset_mm", [None, 52.0])
@@ -84,15 +121,29 @@ def test_strn_is_the_xiphoid_and_clav_the_sternal_notch():
     markers = pig_markers(random_rows(1))
     assert [markers.find_name(role) for role in ("IJ", "PX", "C7", "T8")] == ["CLAV", "STRN", "C7", "T10"]
     assert [markers.find_name(role, "right") for role in ("AC", "EL", "EM", "RS", "US", "FIN")] == [
-        "RSHO", "RELB", None, "RWRA", "RWRB", "RFIN"]
+        "RSHO",
+        "RELB",
+        None,
+        "RWRA",
+        "RWRB",
+        "RFIN",
+    ]
 
 
 def test_subject_prefixes():
     markers = pig_markers(random_rows(2), prefix="Derrick:")
-    both = Markers(markers.names + [n.replace("Derrick", "Viktor") for n in markers.names], markers.time,
-                   np.concatenate([markers.positions, markers.positions + 1.0], axis=1), 100.0, "two.c3d")
-    with pytest.raises(sf.InputError, match=r"two.c3d, field subject prefix: the labels name 2 subjects \(Derrick, "
-                                            r"Viktor\): choose one with --subject-prefix"):
+    both = Markers(
+        markers.names + [n.replace("Derrick", "Viktor") for n in markers.names],
+        markers.time,
+        np.concatenate([markers.positions, markers.positions + 1.0], axis=1),
+        100.0,
+        "two.c3d",
+    )
+    with pytest.raises(
+        sf.InputError,
+        match=r"two.c3d, field subject prefix: the labels name 2 subjects \(Derrick, "
+        r"Viktor\): choose one with --subject-prefix",
+    ):
         select_subject(both)
     with pytest.raises(sf.InputError, match="no marker labels start with 'Bob': the subjects are Derrick, Viktor"):
         select_subject(both, "Bob")
@@ -108,8 +159,10 @@ def test_other_names_through_the_mapping(tmp_path):
     renamed = {"CLAV": "Jugulum", "RSHO": "RightAcromion", "RELB": "R_Epi", "RWRA": "RRadius"}
     odd = Markers([renamed.get(n, n) for n in markers.names], markers.time, markers.positions, 100.0, "odd.trc")
     mapping = tmp_path / "names.toml"
-    mapping.write_text('[markers]\nIJ = "Jugulum"\nAC = { right = "RightAcromion" }\nEL = ["Lat_epi", "Epi"]\n'
-                       'RS = "Radius"\nelbow_width_mm = 70\n')
+    mapping.write_text(
+        '[markers]\nIJ = "Jugulum"\nAC = { right = "RightAcromion" }\nEL = ["Lat_epi", "Epi"]\n'
+        'RS = "Radius"\nelbow_width_mm = 70\n'
+    )
     from shoulder_fmu.adapters.jack import load_mapping
 
     names = load_mapping(mapping)
@@ -117,11 +170,12 @@ def test_other_names_through_the_mapping(tmp_path):
     pd.testing.assert_frame_equal(got[POSTURE], markers_to_task(markers).task[POSTURE], atol=1e-9)
     with pytest.raises(sf.InputError, match="field AC .Reed|missing marker"):
         markers_to_task(odd)
-    for text, message in [('[markers]\nXX = "a"\n', "field markers.XX: unknown marker role or measurement"),
-                          ("[markers]\nelbow_width_mm = -3\n", "field markers.elbow_width_mm: expected a length in mm"),
-                          ("[markers]\nAC = { middle = 'x' }\n",
-                           r"field markers.AC: \['middle'\]: expected right and left"),
-                          ("[markers]\nhand = true\n", "field markers.hand: expected false")]:
+    for text, message in [
+        ('[markers]\nXX = "a"\n', "field markers.XX: unknown marker role or measurement"),
+        ("[markers]\nelbow_width_mm = -3\n", "field markers.elbow_width_mm: expected a length in mm"),
+        ("[markers]\nAC = { middle = 'x' }\n", r"field markers.AC: \['middle'\]: expected right and left"),
+        ("[markers]\nhand = true\n", "field markers.hand: expected false"),
+    ]:
         mapping.write_text(text)
         with pytest.raises(sf.InputError, match=message):
             load_mapping(mapping)
@@ -140,8 +194,13 @@ def independent_angles(markers: Markers, who: str, side: str, frames: np.ndarray
     up = (ij + c7) / 2 - (px + t8) / 2
     up /= np.linalg.norm(up, axis=1, keepdims=True)
     forward = (ij - c7) / np.linalg.norm(ij - c7, axis=1, keepdims=True)
-    depth = np.mean(np.linalg.norm(markers.positions[:, markers.names.index(f"{who}:CLAV")]
-                                   - markers.positions[:, markers.names.index(f"{who}:C7")], axis=1))
+    depth = np.mean(
+        np.linalg.norm(
+            markers.positions[:, markers.names.index(f"{who}:CLAV")]
+            - markers.positions[:, markers.names.index(f"{who}:C7")],
+            axis=1,
+        )
+    )
     in_plane_up = up - np.sum(up * forward, axis=1, keepdims=True) * forward
     in_plane_up /= np.linalg.norm(in_plane_up, axis=1, keepdims=True)
     a = np.radians(-67.0)
@@ -149,9 +208,11 @@ def independent_angles(markers: Markers, who: str, side: str, frames: np.ndarray
     elb, wrist, d = p(f"{s}ELB"), (p(f"{s}WRA") + p(f"{s}WRB")) / 2, 0.042
     elevation, flexion = [], []
     for k in range(len(frames)):
+
         def conditions(j, k=k):
             e = elb[k] - j
             return [np.linalg.norm(e) - d, np.dot(e, gh[k] - j) / 0.3, np.dot(e, wrist[k] - j) / 0.3]
+
         normal = np.cross(gh[k] - elb[k], wrist[k] - elb[k])
         start = elb[k] + d * normal / np.linalg.norm(normal)
         solutions = [least_squares(conditions, x0, xtol=1e-14, ftol=1e-14).x for x0 in (start, 2 * elb[k] - start)]
@@ -203,8 +264,9 @@ def test_the_tennis_serve_agrees_with_an_independent_computation(tennis_markers,
     frames = np.setdiff1d(np.arange(0, 599, 5), marker_error_frames(tennis_markers, who, side))
     assert len(frames) > 100
     for column, expected in independent_angles(tennis_markers, who, side, frames).items():
-        np.testing.assert_allclose(task[column].to_numpy()[frames], expected, atol=1e-6,
-                                   err_msg=f"{who} {side} {column}")
+        np.testing.assert_allclose(
+            task[column].to_numpy()[frames], expected, atol=1e-6, err_msg=f"{who} {side} {column}"
+        )
     # a serve: the arm goes overhead, but not to the 163 deg that STRN taken for IJ gave
     assert 100 < task.shoulder_elevation_deg.max() < 140
     assert task.elbow_flexion_deg.max() > 100 and task.elbow_flexion_deg.min() < 25
@@ -213,8 +275,11 @@ def test_the_tennis_serve_agrees_with_an_independent_computation(tennis_markers,
 def test_the_serving_arm_needs_its_hand_left_out(no_hand):
     """Derrick's right hand markers are wrong around the ball impact (wrist flexion -120 deg there): a clear error
     that says how to go on, and with hand = false the arm converts."""
-    with pytest.raises(sf.InputError, match=r"field wrist_flexion_deg: the hand markers give a wrist flexion of "
-                                            r"-1\d\d.\d deg at 2.9 s \(frame 145; .*hand = false in the \[markers\]"):
+    with pytest.raises(
+        sf.InputError,
+        match=r"field wrist_flexion_deg: the hand markers give a wrist flexion of "
+        r"-1\d\d.\d deg at 2.9 s \(frame 145; .*hand = false in the \[markers\]",
+    ):
         read_task_any(TENNIS, subject_prefix="Derrick", side="right")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", InputWarning)

@@ -8,14 +8,14 @@ import numpy as np
 import pandas as pd
 import pytest
 from scipy import stats
+from support import make_task
 
 import shoulder_fmu as sf
 from shoulder_fmu import population as pop
-from shoulder_fmu.run_summary import MARGIN_TOLERANCE
 from shoulder_fmu.cli import main
 from shoulder_fmu.errors import InputError
+from shoulder_fmu.run_summary import MARGIN_TOLERANCE
 from shoulder_fmu.subject import PERCENTILES
-from support import make_task
 
 
 def test_the_95th_percentile_score_is_scipys():
@@ -46,7 +46,10 @@ def test_a_large_sample_reproduces_the_percentiles_and_the_stated_spreads():
         strength = part.strength_scale
         assert strength.median() == pytest.approx(dist.strength_median, rel=0.01)
         assert strength.std() / strength.mean() == pytest.approx(pop.STRENGTH_CV, rel=0.03)
-    ratio = workers[workers.sex == "female"].strength_scale.median() / workers[workers.sex == "male"].strength_scale.median()
+    ratio = (
+        workers[workers.sex == "female"].strength_scale.median()
+        / workers[workers.sex == "male"].strength_scale.median()
+    )
     assert ratio == pytest.approx(pop.FEMALE_STRENGTH_RATIO, rel=0.02)
 
 
@@ -85,8 +88,14 @@ def test_clopper_pearson_intervals():
 def lift(load_N: float) -> pd.DataFrame:
     """A slow forward reach to shoulder height holding a load (dynamic effects small)."""
     s = np.linspace(0, 1, 25)
-    return make_task(25, dt=0.04, shoulder_plane_of_elevation_deg=80, shoulder_elevation_deg=20 + 60 * s,
-                     elbow_flexion_deg=30, hand_force_z_N=-load_N)
+    return make_task(
+        25,
+        dt=0.04,
+        shoulder_plane_of_elevation_deg=80,
+        shoulder_elevation_deg=20 + 60 * s,
+        elbow_flexion_deg=30,
+        hand_force_z_N=-load_N,
+    )
 
 
 def test_the_share_capable_is_monotone_in_the_threshold_and_matches_the_result_tables(tmp_path):
@@ -101,10 +110,18 @@ def test_the_share_capable_is_monotone_in_the_threshold_and_matches_the_result_t
 
     tables = read_results(tmp_path / "out")
     activation = tables[[c for c in tables.columns if c.startswith("activation_")]].max(axis=1)
-    per_worker = pd.DataFrame({"worker": tables.subject, "peak": activation,
-                               "margin_ok": tables.gh_stability_margin >= -MARGIN_TOLERANCE,
-                               "solved": tables.solver_status == 0}).groupby("worker").agg(
-        peak=("peak", "max"), margin_ok=("margin_ok", "all"), solved=("solved", "all"))
+    per_worker = (
+        pd.DataFrame(
+            {
+                "worker": tables.subject,
+                "peak": activation,
+                "margin_ok": tables.gh_stability_margin >= -MARGIN_TOLERANCE,
+                "solved": tables.solver_status == 0,
+            }
+        )
+        .groupby("worker")
+        .agg(peak=("peak", "max"), margin_ok=("margin_ok", "all"), solved=("solved", "all"))
+    )
     workers = result.workers.set_index("worker")
     ok = workers.status == "ok"
     assert set(per_worker.index) == set(workers.index[ok])
@@ -137,8 +154,13 @@ def test_a_bad_task_is_an_input_error(tmp_path):
 def test_every_sampled_worker_has_physical_segment_parameters():
     workers = pop.sample_population(100_000, seed=11)
     workers["bmi"] = workers.mass_kg / workers.stature_m**2
-    extremes = pd.concat([workers.loc[workers[workers.sex == sex][q].agg(["idxmin", "idxmax"])]
-                          for sex in ("female", "male") for q in ("stature_m", "mass_kg", "bmi")])
+    extremes = pd.concat(
+        [
+            workers.loc[workers[workers.sex == sex][q].agg(["idxmin", "idxmax"])]
+            for sex in ("female", "male")
+            for q in ("stature_m", "mass_kg", "bmi")
+        ]
+    )
     assert extremes.bmi.min() < 15 and extremes.bmi.max() > 60 and extremes.stature_m.min() < 1.35
     for w in extremes.itertuples():
         segments = sf.ShoulderModel(sf.Subject(w.stature_m, w.mass_kg, w.sex)).segments()
@@ -148,9 +170,15 @@ def test_every_sampled_worker_has_physical_segment_parameters():
 def test_the_workers_the_regressions_refused_are_assessed():
     # five women of `capable --population 1000 --seed 1` the Zatsiorsky regressions gave a non-positive upper-arm
     # inertia (docs/population.md)
-    workers = pd.DataFrame({"worker": ["w0009", "w0177", "w0235", "w0429", "w0480"], "sex": "female",
-                            "stature_m": [1.4303, 1.5151, 1.3725, 1.5170, 1.4477],
-                            "mass_kg": [41.52, 43.25, 39.85, 41.56, 45.92], "strength_scale": 0.585})
+    workers = pd.DataFrame(
+        {
+            "worker": ["w0009", "w0177", "w0235", "w0429", "w0480"],
+            "sex": "female",
+            "stature_m": [1.4303, 1.5151, 1.3725, 1.5170, 1.4477],
+            "mass_kg": [41.52, 43.25, 39.85, 41.56, 45.92],
+            "strength_scale": 0.585,
+        }
+    )
     result = pop.capability(lift(20), workers, 50, workers=1)
     assert (result.workers.status == "ok").all()
     assert result.shares.set_index("group").loc["all", ["workers", "failed"]].tolist() == [5, 0]
@@ -173,11 +201,29 @@ def test_a_worker_outside_the_model_is_kept_counted_and_left_out_of_the_share(mo
     monkeypatch.setattr(pop, "sample_population", with_a_giant)
     task = tmp_path / "lift.csv"
     lift(20).to_csv(task, index=False)
-    assert main(["capable", str(task), "--population", "6", "--seed", "2", "-j", "1", "--no-progress",
-                 "-o", str(tmp_path / "w.csv")]) == 0
+    assert (
+        main(
+            [
+                "capable",
+                str(task),
+                "--population",
+                "6",
+                "--seed",
+                "2",
+                "-j",
+                "1",
+                "--no-progress",
+                "-o",
+                str(tmp_path / "w.csv"),
+            ]
+        )
+        == 0
+    )
     captured = capsys.readouterr()
     assert "of 5 workers capable" in captured.out
-    assert "note: 1 worker(s) left out" in captured.err and "mass = 320 kg is outside the supported range" in captured.err
+    assert (
+        "note: 1 worker(s) left out" in captured.err and "mass = 320 kg is outside the supported range" in captured.err
+    )
     workers = pd.read_csv(tmp_path / "w.csv")
     assert len(workers) == 6 and (workers.status != "ok").sum() == 1
 
@@ -185,8 +231,21 @@ def test_a_worker_outside_the_model_is_kept_counted_and_left_out_of_the_share(mo
 def test_capable_and_population_commands(tmp_path, capsys):
     task = tmp_path / "lift.csv"
     lift(30).to_csv(task, index=False)
-    args = ["capable", str(task), "--population", "24", "--threshold", "50", "--threshold", "80", "--seed", "3",
-            "-j", "2", "--no-progress"]
+    args = [
+        "capable",
+        str(task),
+        "--population",
+        "24",
+        "--threshold",
+        "50",
+        "--threshold",
+        "80",
+        "--seed",
+        "3",
+        "-j",
+        "2",
+        "--no-progress",
+    ]
     assert main(args + ["-o", str(tmp_path / "a.csv")]) == 0
     out = capsys.readouterr().out
     assert "24 workers (12 female, 12 male), seed 3" in out
@@ -205,4 +264,8 @@ def test_capable_and_population_commands(tmp_path, capsys):
     from shoulder_fmu.batch import read_subjects_csv
 
     runs = read_subjects_csv(tmp_path / "workers.csv")  # the table batch --subjects-csv reads
-    assert len(runs) == 2000 and runs[0].id == "w0001" and runs[0].strength_scale == pytest.approx(workers.strength_scale[0])
+    assert (
+        len(runs) == 2000
+        and runs[0].id == "w0001"
+        and runs[0].strength_scale == pytest.approx(workers.strength_scale[0])
+    )

@@ -42,6 +42,7 @@ def write_vtp(tmp_path, text, name="mesh.vtp"):
 
 # ---- .vtp reader ----------------------------------------------------------------------------------------------
 
+
 def test_vtp_reads_points_and_splits_polygons_into_fans(tmp_path):
     surface = read_vtp(write_vtp(tmp_path, VTP.format(n=5, fmt="ascii", points=POINTS)))
     assert surface.vertices.shape == (5, 3)
@@ -59,13 +60,16 @@ def test_vtp_reads_every_bone_mesh_of_the_data():
         assert 0.05 < np.ptp(surface.vertices, axis=0).max() < 0.6
 
 
-@pytest.mark.parametrize("text, expected", [
-    (VTP.format(n=6, fmt="ascii", points=POINTS), "15 coordinates for NumberOfPoints=6"),
-    (VTP.format(n=5, fmt="binary", points=POINTS), "expected format=\"ascii\""),
-    (VTP.format(n=5, fmt="ascii", points=POINTS.replace("1 1 0", "1 nan 0")), "NaN or infinite"),
-    (VTP.format(n=5, fmt="ascii", points=POINTS).replace("0 2 4<", "0 2 9<"), "vertex index out of range 0..4"),
-    (VTP.format(n=5, fmt="ascii", points=POINTS).replace("</Piece>", ""), "not well-formed XML"),
-])
+@pytest.mark.parametrize(
+    "text, expected",
+    [
+        (VTP.format(n=6, fmt="ascii", points=POINTS), "15 coordinates for NumberOfPoints=6"),
+        (VTP.format(n=5, fmt="binary", points=POINTS), 'expected format="ascii"'),
+        (VTP.format(n=5, fmt="ascii", points=POINTS.replace("1 1 0", "1 nan 0")), "NaN or infinite"),
+        (VTP.format(n=5, fmt="ascii", points=POINTS).replace("0 2 4<", "0 2 9<"), "vertex index out of range 0..4"),
+        (VTP.format(n=5, fmt="ascii", points=POINTS).replace("</Piece>", ""), "not well-formed XML"),
+    ],
+)
 def test_vtp_bad_content_names_file_and_what_was_expected(tmp_path, text, expected):
     path = write_vtp(tmp_path, text)
     with pytest.raises(InputError, match=expected) as error:
@@ -80,6 +84,7 @@ def test_vtp_malformed_xml_names_the_line(tmp_path):
 
 
 # ---- platform choice --------------------------------------------------------------------------------------------
+
 
 def test_platform_is_osmesa_when_it_has_core_contexts_else_egl(monkeypatch):
     monkeypatch.delenv(offscreen.PLATFORM_VARIABLE, raising=False)
@@ -97,11 +102,13 @@ def test_platform_is_osmesa_when_it_has_core_contexts_else_egl(monkeypatch):
 
 # ---- bone placement ---------------------------------------------------------------------------------------------
 
+
 @pytest.fixture(scope="module")
 def abduction():
     """Right arm abducted to the horizontal, elbow straight; the same arm hanging; and the left arm abducted."""
-    task = make_task(2, dt=1.0, shoulder_elevation_deg=[90.0, 0.0], shoulder_plane_of_elevation_deg=0.0,
-                     hand_force_z_N=-20.0)
+    task = make_task(
+        2, dt=1.0, shoulder_elevation_deg=[90.0, 0.0], shoulder_plane_of_elevation_deg=0.0, hand_force_z_N=-20.0
+    )
     return render.frame_states(task, SUBJECT), render.frame_states(task.assign(side="left"), SUBJECT)
 
 
@@ -172,9 +179,15 @@ def test_drawn_stability_cone_is_the_models(multiplier):
     """The margin of the solver's GH force to the drawn cone equals the core's gh_stability_margin."""
     from shoulder_fmu import geometry
 
-    task = make_task(6, dt=1.0, shoulder_plane_of_elevation_deg=np.linspace(-20, 110, 6),
-                     shoulder_elevation_deg=np.linspace(30, 120, 6), elbow_flexion_deg=30.0, hand_force_z_N=-40.0,
-                     hand_force_y_N=np.linspace(-30, 30, 6))
+    task = make_task(
+        6,
+        dt=1.0,
+        shoulder_plane_of_elevation_deg=np.linspace(-20, 110, 6),
+        shoulder_elevation_deg=np.linspace(30, 120, 6),
+        elbow_flexion_deg=30.0,
+        hand_force_z_N=-40.0,
+        hand_force_y_N=np.linspace(-30, 30, 6),
+    )
     options = sf.Options(dynamics=False, stability_multiplier=multiplier)
     result = sf.analyze(task, SUBJECT, options)
     frames = geometry.compute(task, SUBJECT, options).frames
@@ -197,6 +210,7 @@ def test_tubes_follow_the_polylines():
 
 # ---- pixels -----------------------------------------------------------------------------------------------------
 
+
 def _foreground(image):
     return np.any(np.abs(image.astype(int) - np.array(BACKGROUND_RGB) * 255) > 8, axis=2)
 
@@ -216,8 +230,10 @@ def test_image_is_not_blank(renderer, abduction):
     assert len(np.unique(image.reshape(-1, 3), axis=0)) > 200  # shaded surfaces, not flat fills
 
 
-@pytest.mark.parametrize("side, view, arm_on", [("right", "front", "left"), ("right", "back", "right"),
-                                                 ("left", "front", "right"), ("left", "back", "left")])
+@pytest.mark.parametrize(
+    "side, view, arm_on",
+    [("right", "front", "left"), ("right", "back", "right"), ("left", "front", "right"), ("left", "back", "left")],
+)
 def test_abducted_arm_is_on_the_expected_side_of_the_image(renderer, abduction, side, view, arm_on):
     """Seen from the front, the subject's right arm is on the viewer's left; from behind, on the viewer's right.
     The arm's pixels are those the abduction adds to the hanging-arm picture, both framed on the thorax origin."""
@@ -225,7 +241,9 @@ def test_abducted_arm_is_on_the_expected_side_of_the_image(renderer, abduction, 
     raised, hanging = states[0], states[1]
     focus = _centred_focus(raised)
     size = (400, 200)
-    arm = _foreground(renderer.render(raised, view, size, focus)) & ~_foreground(renderer.render(hanging, view, size, focus))
+    arm = _foreground(renderer.render(raised, view, size, focus)) & ~_foreground(
+        renderer.render(hanging, view, size, focus)
+    )
     columns = np.nonzero(arm)[1]
     assert len(columns) > 300
     centre = size[0] / 2
@@ -307,6 +325,7 @@ def test_views_picture_has_legend_and_titles(renderer, abduction):
 
 # ---- framing of the report's pictures ----------------------------------------------------------------------------
 
+
 @pytest.fixture(scope="module")
 def analysed():
     """Frames of analysed tasks, as a report draws them: the example's load holding at 100 N, a 20 N raise at
@@ -315,8 +334,14 @@ def analysed():
 
     holding = load_holding_task(SUBJECT)
     n = 41
-    lift = make_task(n, dt=0.05, shoulder_plane_of_elevation_deg=45.0, shoulder_elevation_deg=np.linspace(5, 90, n),
-                     elbow_flexion_deg=15.0, hand_force_z_N=-20.0)
+    lift = make_task(
+        n,
+        dt=0.05,
+        shoulder_plane_of_elevation_deg=45.0,
+        shoulder_elevation_deg=np.linspace(5, 90, n),
+        elbow_flexion_deg=15.0,
+        hand_force_z_N=-20.0,
+    )
     hang = make_task(2, dt=0.05, shoulder_elevation_deg=5.0, hand_force_y_N=15.0)
     states = {}
     for name, task, frames in (("holding", holding, (5,)), ("raise", lift, (0, n - 1)), ("hanging", hang, (0,))):
@@ -344,8 +369,9 @@ def test_every_view_keeps_the_drawing_inside_a_margin_and_fills_it(renderer, ana
 def test_all_views_of_a_picture_have_one_scale(renderer, analysed, name):
     """Front and side views share the vertical (up), side and top the forward axis: at one scale the front and
     side drawings are as many pixels tall, and the side drawing is as wide as the top one is tall."""
-    cells = {view: drawn for view, _, drawn, _ in renderer.figure(analysed[name], ("front", "side", "top"),
-                                                                   (900, 675)).cells}
+    cells = {
+        view: drawn for view, _, drawn, _ in renderer.figure(analysed[name], ("front", "side", "top"), (900, 675)).cells
+    }
 
     def extent(mask, axis):
         filled = np.flatnonzero(mask.any(axis=axis))
@@ -361,9 +387,10 @@ def test_arrow_values_are_written_where_nothing_is_drawn(renderer, analysed, nam
     figure = renderer.figure(state, ("front", "side", "top"), (900, 675))
     for view, (x, y, _, _), drawn, labels in figure.cells:
         assert sorted(text for text, _ in labels) == sorted(
-            [f"GH {np.linalg.norm(state.gh_force):.0f} N", f"hand {np.linalg.norm(state.hand_force):.0f} N"])
+            [f"GH {np.linalg.norm(state.gh_force):.0f} N", f"hand {np.linalg.norm(state.hand_force):.0f} N"]
+        )
         for text, (x0, y0, x1, y1) in labels:
-            inside = drawn[max(0, y0 - y):max(0, y1 - y), max(0, x0 - x):max(0, x1 - x)]
+            inside = drawn[max(0, y0 - y) : max(0, y1 - y), max(0, x0 - x) : max(0, x1 - x)]
             assert not inside.any(), (view, text)
             assert figure.image[y0:y1, x0:x1].min() < 100  # the text is there
 
@@ -405,8 +432,9 @@ with render.Renderer(states.fit_frame) as r:
     np.save({str(tmp_path / "egl.npy")!r}, r.render(states[0], "front", {SIZE!r}))
 """
     env = {**os.environ, "PYOPENGL_PLATFORM": "egl"}
-    done = subprocess.run([sys.executable, "-c", script], env=env, cwd=tmp_path, capture_output=True, text=True,
-                          timeout=300)
+    done = subprocess.run(
+        [sys.executable, "-c", script], env=env, cwd=tmp_path, capture_output=True, text=True, timeout=300
+    )
     assert done.returncode == 0, done.stderr
     egl = np.load(tmp_path / "egl.npy")
     here = renderer.render(abduction[0][0], "front", SIZE)
@@ -415,6 +443,7 @@ with render.Renderer(states.fit_frame) as r:
 
 
 # ---- bad input --------------------------------------------------------------------------------------------------
+
 
 def test_missing_bone_file_is_named(tmp_path, abduction):
     for name in bones.BONE_BODY:

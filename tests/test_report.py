@@ -27,8 +27,14 @@ pytestmark = pytest.mark.skipif(shutil.which("pdftotext") is None, reason="poppl
 @pytest.fixture(scope="module")
 def job():
     """A short reach with a held load (0.6 s), and its analysis."""
-    task = make_task(4, dt=0.2, shoulder_elevation_deg=[20.0, 45.0, 70.0, 60.0],
-                     shoulder_plane_of_elevation_deg=60.0, elbow_flexion_deg=40.0, hand_force_z_N=-30.0)
+    task = make_task(
+        4,
+        dt=0.2,
+        shoulder_elevation_deg=[20.0, 45.0, 70.0, 60.0],
+        shoulder_plane_of_elevation_deg=60.0,
+        elbow_flexion_deg=40.0,
+        hand_force_z_N=-30.0,
+    )
     return task, sf.analyze(task, SUBJECT, OPTIONS)
 
 
@@ -48,8 +54,15 @@ def pdf_pages(path) -> list[str]:
     """The text of each page."""
     info = subprocess.run(["pdfinfo", str(path)], check=True, capture_output=True, text=True).stdout
     count = int(next(line.split()[1] for line in info.splitlines() if line.startswith("Pages:")))
-    return [subprocess.run(["pdftotext", "-layout", "-f", str(k), "-l", str(k), str(path), "-"], check=True,
-                           capture_output=True, text=True).stdout for k in range(1, count + 1)]
+    return [
+        subprocess.run(
+            ["pdftotext", "-layout", "-f", str(k), "-l", str(k), str(path), "-"],
+            check=True,
+            capture_output=True,
+            text=True,
+        ).stdout
+        for k in range(1, count + 1)
+    ]
 
 
 def assert_report_pages(path):
@@ -57,20 +70,32 @@ def assert_report_pages(path):
     pages = pdf_pages(path)
     assert 3 <= len(pages) <= 5
     assert "Shoulder job report" in pages[0] and "Findings" in pages[0] and "Critical frame" in pages[0]
-    assert "Muscle loads, % of capacity" in pages[1] and "Shoulder moments, static against dynamic" in "".join(pages[1:-1])
+    assert "Muscle loads, % of capacity" in pages[1] and "Shoulder moments, static against dynamic" in "".join(
+        pages[1:-1]
+    )
     assert "Notes on assumptions" in pages[-1]
 
 
 def table_row(text: str, element: str) -> str:
     """The muscle table's row of an element: '<#>  <element>  <peak>  <time>  <mean>  <flag>'."""
-    return next(line for line in text.splitlines()
-                if line.split()[:1] and line.split()[0].isdigit() and f" {element} " in f"{line} ")
+    return next(
+        line
+        for line in text.splitlines()
+        if line.split()[:1] and line.split()[0].isdigit() and f" {element} " in f"{line} "
+    )
 
 
 def build(tmp_path, task, result, **kwargs):
-    return report.build_report(task, result, SUBJECT, OPTIONS, tmp_path / "job.pdf",
-                               report.ReportInfo(task_name="shelf reach", analyst="R. Tester", company="ACME"),
-                               picture_size=SMALL, **kwargs)
+    return report.build_report(
+        task,
+        result,
+        SUBJECT,
+        OPTIONS,
+        tmp_path / "job.pdf",
+        report.ReportInfo(task_name="shelf reach", analyst="R. Tester", company="ACME"),
+        picture_size=SMALL,
+        **kwargs,
+    )
 
 
 def test_report_has_header_pages_and_the_analysis_numbers(tmp_path, job):
@@ -78,8 +103,17 @@ def test_report_has_header_pages_and_the_analysis_numbers(tmp_path, job):
     path = build(tmp_path, task, result)
     assert_report_pages(path)
     text = pdf_text(path)
-    for expected in ("Shoulder job report", "shelf reach", "R. Tester", "ACME", SUBJECT.label, "shoulder-fmu 0.1.0",
-                     "Notes on assumptions", "Jonsson (1982)", "Holzbaur"):
+    for expected in (
+        "Shoulder job report",
+        "shelf reach",
+        "R. Tester",
+        "ACME",
+        SUBJECT.label,
+        "shoulder-fmu 0.1.0",
+        "Notes on assumptions",
+        "Jonsson (1982)",
+        "Holzbaur",
+    ):
         assert expected in text, expected
     moment = np.linalg.norm(result[summary.MOMENT_COLUMNS].to_numpy(), axis=1)
     k = int(np.argmax(moment))
@@ -88,8 +122,10 @@ def test_report_has_header_pages_and_the_analysis_numbers(tmp_path, job):
     # the critical frame: by default the frame of the peak GH force, named with its rule
     g = int(np.argmax(result.gh_force_N))
     words = " ".join(text.split())
-    assert (f"Critical frame, the frame of the peak GH contact force (--critical moment, --critical activation, "
-            f"--critical margin choose another rule): t = {task.time_s[g]:.2f} s (frame {g})") in words
+    assert (
+        f"Critical frame, the frame of the peak GH contact force (--critical moment, --critical activation, "
+        f"--critical margin choose another rule): t = {task.time_s[g]:.2f} s (frame {g})"
+    ) in words
     assert f"elevation {task.shoulder_elevation_deg[g]:.0f}°, elbow flexion 40°" in words
     assert list(tmp_path.iterdir()) == [path]  # no temporary file left behind
     umask = os.umask(0)
@@ -101,20 +137,41 @@ def test_muscle_table_shows_every_element_with_its_numbers_and_flags(tmp_path, j
     """A short task (0.6 s): flags by each muscle's peak. The time levels are of the time distribution (frames
     0.2 s apart weigh 1/6, 1/3, 1/3, 1/6 of the task's time)."""
     task, result = job
-    values = {"middle_deltoid": [0.10, 0.40, 0.83, 0.61],   # peak 83 % at t = 0.4 s: high; median 40, 90 % level 83
-              "trapezius_2": [0.12, 0.12, 0.12, 0.12],      # 12 % throughout: no flag on a short task
-              "supraspinatus": [0.2, 0.5, 1.2, 0.3],        # above capacity
-              "infraspinatus_1": [0.3, 0.55, 0.2, 0.1],     # peak 55 %: caution
-              "biceps_2": [0.0, 0.0, 0.0, 0.0]}
+    values = {
+        "middle_deltoid": [0.10, 0.40, 0.83, 0.61],  # peak 83 % at t = 0.4 s: high; median 40, 90 % level 83
+        "trapezius_2": [0.12, 0.12, 0.12, 0.12],  # 12 % throughout: no flag on a short task
+        "supraspinatus": [0.2, 0.5, 1.2, 0.3],  # above capacity
+        "infraspinatus_1": [0.3, 0.55, 0.2, 0.1],  # peak 55 %: caution
+        "biceps_2": [0.0, 0.0, 0.0, 0.0],
+    }
     path = build(tmp_path, task, with_activations(result, values))
     text = pdf_text(path)
     for m in nat.MUSCLES:
         assert summary.display_name(m) in text, m
-    assert table_row(text, "middle deltoid").split()[-9:] == ["83.0", "0.40", "40.0", "83.0", "high", "peak", "≥", "70",
-                                                               "%"]
+    assert table_row(text, "middle deltoid").split()[-9:] == [
+        "83.0",
+        "0.40",
+        "40.0",
+        "83.0",
+        "high",
+        "peak",
+        "≥",
+        "70",
+        "%",
+    ]
     assert table_row(text, "trapezius II").split()[-4:] == ["12.0", "0.00", "12.0", "12.0"]  # unflagged
-    assert table_row(text, "supraspinatus").split()[-10:] == ["120.0", "0.40", "50.0", "120.0", "over", "capacity",
-                                                               "peak", ">", "100", "%"]
+    assert table_row(text, "supraspinatus").split()[-10:] == [
+        "120.0",
+        "0.40",
+        "50.0",
+        "120.0",
+        "over",
+        "capacity",
+        "peak",
+        ">",
+        "100",
+        "%",
+    ]
     assert table_row(text, "infraspinatus I").split()[-5:] == ["caution", "peak", "≥", "50", "%"]
     assert table_row(text, "biceps II").split()[-4:] == ["0.0", "—", "0.0", "0.0"]  # never pulls: no time of peak
     words = " ".join(text.split())
@@ -127,11 +184,20 @@ def test_muscle_table_shows_every_element_with_its_numbers_and_flags(tmp_path, j
 def test_sustained_work_is_judged_on_the_time_levels(tmp_path, job):
     """The same task repeated for 8 h: Jonsson's limits on the median and the 90 % level of the time."""
     task, result = job
-    values = {"middle_deltoid": [0.10, 0.40, 0.83, 0.61],   # 90 % level 83 %: high
-              "trapezius_2": [0.12, 0.12, 0.12, 0.12],      # median 12 %: caution (10 % <= median < 14 %)
-              "infraspinatus_1": [0.3, 0.55, 0.2, 0.1]}     # median 30 % (>= 14 %): high
-    path = report.build_report(task, with_activations(result, values), SUBJECT, OPTIONS, tmp_path / "job.pdf",
-                               report.ReportInfo(task_name="shelf reach", work_period_h=8.0), picture_size=SMALL)
+    values = {
+        "middle_deltoid": [0.10, 0.40, 0.83, 0.61],  # 90 % level 83 %: high
+        "trapezius_2": [0.12, 0.12, 0.12, 0.12],  # median 12 %: caution (10 % <= median < 14 %)
+        "infraspinatus_1": [0.3, 0.55, 0.2, 0.1],
+    }  # median 30 % (>= 14 %): high
+    path = report.build_report(
+        task,
+        with_activations(result, values),
+        SUBJECT,
+        OPTIONS,
+        tmp_path / "job.pdf",
+        report.ReportInfo(task_name="shelf reach", work_period_h=8.0),
+        picture_size=SMALL,
+    )
     text = pdf_text(path)
     assert table_row(text, "middle deltoid").split()[-7:] == ["high", "90", "%", "level", "≥", "70", "%"]
     assert table_row(text, "trapezius II").split()[-5:] == ["caution", "median", "≥", "10", "%"]
@@ -175,8 +241,9 @@ def test_flags_move_with_the_thresholds(job):
     short = summary.exposure(task)
     default = summary.muscle_table(activations, report.Thresholds(), short).set_index("element")
     assert default.loc["middle deltoid", "flag"] == "high"
-    strict = summary.muscle_table(activations, report.Thresholds(peak_caution=85, peak_high=90, median_caution=50,
-                                                                 median_high=60), short).set_index("element")
+    strict = summary.muscle_table(
+        activations, report.Thresholds(peak_caution=85, peak_high=90, median_caution=50, median_high=60), short
+    ).set_index("element")
     assert strict.loc["middle deltoid", "flag"] == ""
 
 
@@ -249,14 +316,16 @@ def test_real_muscle_forces_appear_in_the_report(tmp_path, job):
     assert f"{result['gh_force_N'].max():.0f} N" in text
 
 
-@pytest.mark.parametrize("thresholds", [dict(peak_caution=80, peak_high=70), dict(median_high=-1.0),
-                                        dict(peak_high=float("nan"))])
+@pytest.mark.parametrize(
+    "thresholds", [dict(peak_caution=80, peak_high=70), dict(median_high=-1.0), dict(peak_high=float("nan"))]
+)
 def test_bad_thresholds_are_refused(thresholds):
     with pytest.raises(InputError):
         report.Thresholds(**thresholds)
 
 
 # ---- bad input: a clear error and no file ------------------------------------------------------------------------
+
 
 def test_empty_task_gives_an_error_and_no_file(tmp_path, job):
     task, result = job
@@ -300,12 +369,31 @@ def test_result_of_another_task_is_refused(tmp_path, job):
 
 # ---- command line -------------------------------------------------------------------------------------------------
 
+
 def test_cli_report_of_a_task_and_of_a_result_table(tmp_path, job, capsys):
     task, result = job
     task.to_csv(tmp_path / "reach.csv", index=False)
     result.to_csv(tmp_path / "reach_results.csv", index=False)
-    assert main(["report", str(tmp_path / "reach.csv"), "-o", str(tmp_path / "reach.pdf"), "--subject", "50F",
-                 "--analyst", "CLI Tester", "--png", "--size", "420x300", "--frame", "1"]) == 0
+    assert (
+        main(
+            [
+                "report",
+                str(tmp_path / "reach.csv"),
+                "-o",
+                str(tmp_path / "reach.pdf"),
+                "--subject",
+                "50F",
+                "--analyst",
+                "CLI Tester",
+                "--png",
+                "--size",
+                "420x300",
+                "--frame",
+                "1",
+            ]
+        )
+        == 0
+    )
     assert_report_pages(tmp_path / "reach.pdf")
     text = pdf_text(tmp_path / "reach.pdf")
     assert "CLI Tester" in text and "Frame 1: t = 0.20 s, GH force" in " ".join(text.split())
@@ -315,15 +403,35 @@ def test_cli_report_of_a_task_and_of_a_result_table(tmp_path, job, capsys):
     # a result table needs its task for the posture
     assert main(["report", str(tmp_path / "reach_results.csv"), "-o", str(tmp_path / "r.pdf")]) == 2
     assert "give its task with --task" in capsys.readouterr().err
-    assert main(["report", str(tmp_path / "reach_results.csv"), "--task", str(tmp_path / "reach.csv"),
-                 "-o", str(tmp_path / "r.png"), "--size", "320x240", "--subject", "50F"]) == 0
+    assert (
+        main(
+            [
+                "report",
+                str(tmp_path / "reach_results.csv"),
+                "--task",
+                str(tmp_path / "reach.csv"),
+                "-o",
+                str(tmp_path / "r.png"),
+                "--size",
+                "320x240",
+                "--subject",
+                "50F",
+            ]
+        )
+        == 0
+    )
     assert Image.open(tmp_path / "r.png").size == (320, 240)
 
 
-@pytest.mark.parametrize("extra, message", [(["--size", "big"], "expected WIDTHxHEIGHT"),
-                                            (["--views", "front,under"], "unknown view 'under'"),
-                                            (["--peak-caution", "90"], "caution threshold above"),
-                                            (["--frame", "9"], "frame 9: expected an index from 0 to 3")])
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--size", "big"], "expected WIDTHxHEIGHT"),
+        (["--views", "front,under"], "unknown view 'under'"),
+        (["--peak-caution", "90"], "caution threshold above"),
+        (["--frame", "9"], "frame 9: expected an index from 0 to 3"),
+    ],
+)
 def test_cli_bad_options_give_one_line_and_no_file(tmp_path, job, capsys, extra, message):
     task, _ = job
     task.to_csv(tmp_path / "reach.csv", index=False)
@@ -336,8 +444,23 @@ def test_cli_bad_options_give_one_line_and_no_file(tmp_path, job, capsys, extra,
 def test_cli_critical_rule_is_named_on_page_one(tmp_path, job, capsys):
     task, result = job
     task.to_csv(tmp_path / "reach.csv", index=False)
-    assert main(["report", str(tmp_path / "reach.csv"), "-o", str(tmp_path / "m.pdf"), "--subject", "50F",
-                 "--critical", "moment", "--size", "420x300"]) == 0
+    assert (
+        main(
+            [
+                "report",
+                str(tmp_path / "reach.csv"),
+                "-o",
+                str(tmp_path / "m.pdf"),
+                "--subject",
+                "50F",
+                "--critical",
+                "moment",
+                "--size",
+                "420x300",
+            ]
+        )
+        == 0
+    )
     first = " ".join(pdf_pages(tmp_path / "m.pdf")[0].split())
     k = int(np.argmax(np.linalg.norm(result[summary.MOMENT_COLUMNS].to_numpy(), axis=1)))
     assert "Critical frame, the frame of the largest external shoulder moment (--critical gh," in first

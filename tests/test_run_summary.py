@@ -93,21 +93,28 @@ def test_analyze_says_when_the_load_is_beyond_capacity(tmp_path):
 
 def test_analyze_of_a_raise_within_capacity(tmp_path):
     n = 41
-    make_task(n, dt=0.05, shoulder_elevation_deg=np.linspace(10, 90, n), shoulder_plane_of_elevation_deg=45.0,
-              hand_force_z_N=-20.0).to_csv(tmp_path / "raise.csv", index=False)
+    make_task(
+        n,
+        dt=0.05,
+        shoulder_elevation_deg=np.linspace(10, 90, n),
+        shoulder_plane_of_elevation_deg=45.0,
+        hand_force_z_N=-20.0,
+    ).to_csv(tmp_path / "raise.csv", index=False)
     done = run("analyze", tmp_path / "raise.csv", "-o", tmp_path / "r.parquet")
     assert done.returncode == 0, done.stderr
     result = pd.read_parquet(tmp_path / "r.parquet")
     assert "frames analysed: 41 (t = 0.00–2.00 s)" in done.stdout
     assert "beyond the worker's capacity: no frame" in done.stdout and "warning" not in done.stderr
     m = int(result.gh_stability_margin.idxmin())
-    assert (f"lowest GH stability margin: {result.gh_stability_margin.iloc[m]:.2f} at t = "
-            f"{result.time_s.iloc[m]:.2f} s") in done.stdout
+    assert (
+        f"lowest GH stability margin: {result.gh_stability_margin.iloc[m]:.2f} at t = {result.time_s.iloc[m]:.2f} s"
+    ) in done.stdout
 
 
 def test_integer_columns_are_integers_in_csv_parquet_and_sto(tmp_path):
     make_task(3, shoulder_elevation_deg=[20.0, 40.0, 60.0], hand_force_z_N=[-10.0, -30.0, -2000.0]).to_csv(
-        tmp_path / "task.csv", index=False)
+        tmp_path / "task.csv", index=False
+    )
     for suffix in (".csv", ".parquet", ".sto"):
         assert run("analyze", tmp_path / "task.csv", "-o", tmp_path / f"r{suffix}").returncode == 0
     assert set(INTEGER_COLUMNS) == {"capacity_exceeded", "frame_status", "solver_status", "solver_iterations"}
@@ -122,14 +129,15 @@ def test_integer_columns_are_integers_in_csv_parquet_and_sto(tmp_path):
     lines = (tmp_path / "r.sto").read_text().splitlines()
     header = lines.index("endheader") + 1
     names = lines[header].split("\t")
-    for row in lines[header + 1:]:
+    for row in lines[header + 1 :]:
         cells = dict(zip(names, row.split("\t")))
         for column in INTEGER_COLUMNS:
             assert cells[column].lstrip("-").isdigit(), (column, cells[column])
     np.testing.assert_array_equal(sto.capacity_exceeded, csv.capacity_exceeded)
     # (a float column that is all whole numbers, e.g. a force of 0 N throughout, reads back from CSV as int64)
-    pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "r.parquet"), csv, check_exact=False, rtol=1e-8,
-                                  check_dtype=False)
+    pd.testing.assert_frame_equal(
+        pd.read_parquet(tmp_path / "r.parquet"), csv, check_exact=False, rtol=1e-8, check_dtype=False
+    )
 
 
 def test_batch_results_and_summary(tmp_path):

@@ -25,8 +25,13 @@ def shoulder_problems(seed, count, **kwargs):
 
 def feasible(problem):
     """scipy/HiGHS: is there an x within the bounds with A x = b?"""
-    lp = linprog(np.zeros(problem.A.shape[1]), A_eq=problem.A, b_eq=problem.b, bounds=list(zip(problem.lo, problem.hi)),
-                 method="highs")
+    lp = linprog(
+        np.zeros(problem.A.shape[1]),
+        A_eq=problem.A,
+        b_eq=problem.b,
+        bounds=list(zip(problem.lo, problem.hi)),
+        method="highs",
+    )
     return lp.status == 0
 
 
@@ -124,8 +129,11 @@ def test_warm_start_with_the_previous_multipliers_along_a_motion():
         frames = [problem]
         for _ in range(4):
             p = frames[-1]
-            frames.append(dataclasses.replace(p, A=p.A * (1 + 0.01 * rng.normal(size=p.A.shape)),
-                                              b=p.b * (1 + 0.01 * rng.normal(size=p.b.shape))))
+            frames.append(
+                dataclasses.replace(
+                    p, A=p.A * (1 + 0.01 * rng.normal(size=p.A.shape)), b=p.b * (1 + 0.01 * rng.normal(size=p.b.shape))
+                )
+            )
         objectives = {}
         for mode in iterations:
             work, x = np.zeros(_native.sm_ipm_work_size() // 8 + 1), np.zeros(60)
@@ -196,9 +204,19 @@ def raw_solve(problem, max_iter=100, warm_start=0, work=None, x=None):
     info = _native.IpmInfo()
     x = np.full(problem.A.shape[1], np.nan) if x is None else x
     p = _native.as_double_ptr
-    status = _native.sm_ipm_solve(work.ctypes.data_as(ctypes.c_void_p), ctypes.byref(settings), problem.A.shape[1],
-                                  problem.A.shape[0], p(problem.A), p(problem.b), p(problem.w), p(problem.lo),
-                                  p(problem.hi), p(x), ctypes.byref(info))
+    status = _native.sm_ipm_solve(
+        work.ctypes.data_as(ctypes.c_void_p),
+        ctypes.byref(settings),
+        problem.A.shape[1],
+        problem.A.shape[0],
+        p(problem.A),
+        p(problem.b),
+        p(problem.w),
+        p(problem.lo),
+        p(problem.hi),
+        p(x),
+        ctypes.byref(info),
+    )
     return status, info.message.decode(), x, info
 
 
@@ -210,17 +228,21 @@ def put(index, value):
     def change(a):
         a[index] = value
         return a
+
     return change
 
 
-@pytest.mark.parametrize("changes,words", [
-    ({"A": put(3, 0.0)}, "row 3 of A is zero"),
-    ({"b": put(2, np.nan)}, "b[2] = nan"),
-    ({"A": put((1, 4), np.inf)}, "A[1][4] = inf"),
-    ({"w": put(5, -1.0)}, "cost[5] = -1"),
-    ({"lo": put(0, 10.0), "hi": put(0, 1.0)}, "bounds of x[0]"),
-    ({"lo": put(2, -1.0)}, "a cost needs lo >= 0"),
-])
+@pytest.mark.parametrize(
+    "changes,words",
+    [
+        ({"A": put(3, 0.0)}, "row 3 of A is zero"),
+        ({"b": put(2, np.nan)}, "b[2] = nan"),
+        ({"A": put((1, 4), np.inf)}, "A[1][4] = inf"),
+        ({"w": put(5, -1.0)}, "cost[5] = -1"),
+        ({"lo": put(0, 10.0), "hi": put(0, 1.0)}, "bounds of x[0]"),
+        ({"lo": put(2, -1.0)}, "a cost needs lo >= 0"),
+    ],
+)
 def test_bad_input_gives_an_error_status_and_finite_x(changes, words):
     problem = spoil(shoulder_problems(10, 1)[0], **changes)
     status, message, x, _ = raw_solve(problem)
@@ -252,11 +274,32 @@ def test_iteration_limit_leaves_a_finite_iterate():
 def test_c_solver_under_sanitizers(tmp_path):
     root = pathlib.Path(__file__).resolve().parents[1]
     exe = tmp_path / "test_ipm"
-    flags = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O1", "-g", "-fsanitize=address,undefined",
-             "-fno-sanitize-recover=all"]
-    subprocess.run(["cc", *flags, f"-I{root / 'shoulder_fmu/core/include'}", f"-I{root / 'shoulder_fmu/core/src'}",
-                    str(root / "tests/c/test_ipm.c"), str(root / "shoulder_fmu/core/src/ipm.c"), "-lm", "-o", str(exe)],
-                   check=True, capture_output=True)
+    flags = [
+        "-std=c99",
+        "-Wall",
+        "-Wextra",
+        "-Werror",
+        "-pedantic",
+        "-O1",
+        "-g",
+        "-fsanitize=address,undefined",
+        "-fno-sanitize-recover=all",
+    ]
+    subprocess.run(
+        [
+            "cc",
+            *flags,
+            f"-I{root / 'shoulder_fmu/core/include'}",
+            f"-I{root / 'shoulder_fmu/core/src'}",
+            str(root / "tests/c/test_ipm.c"),
+            str(root / "shoulder_fmu/core/src/ipm.c"),
+            "-lm",
+            "-o",
+            str(exe),
+        ],
+        check=True,
+        capture_output=True,
+    )
     run = subprocess.run([str(exe)], capture_output=True, text=True)
     assert run.returncode == 0, run.stdout + run.stderr
     assert "ok" in run.stdout

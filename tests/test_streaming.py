@@ -8,13 +8,13 @@ import numpy as np
 import pandas as pd
 import pytest
 from scipy import signal
+from support import make_task
 
 import shoulder_fmu as sf
 from shoulder_fmu import _native as nat
 from shoulder_fmu.analysis import PERIODIC, InputStream, analyze_chunks
 from shoulder_fmu.model import Options
 from shoulder_fmu.motion import PostureStream, lookahead_frames, posture_derivatives
-from support import make_task
 
 DT = 1 / 128  # s: a binary fraction, so every interval is exactly DT and the oracle designs the same filter
 
@@ -33,11 +33,13 @@ def recording(n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     and in column 1 a periodic angle that winds on across +-180 deg."""
     rng = np.random.default_rng(seed)
     t = np.arange(n) * DT
-    q = np.column_stack([
-        0.6 * np.sin(2 * np.pi * t / 7.0) + 1.6 * minimum_jerk(t, 3000 * DT - 0.15, 0.3) + rng.normal(0, 0.005, n),
-        wrap(0.9 * t + 0.3 * np.sin(2 * np.pi * t / 3.0) + rng.normal(0, 0.005, n)),
-        np.cumsum(rng.normal(0, 0.01, n)) * 0.1,
-    ])
+    q = np.column_stack(
+        [
+            0.6 * np.sin(2 * np.pi * t / 7.0) + 1.6 * minimum_jerk(t, 3000 * DT - 0.15, 0.3) + rng.normal(0, 0.005, n),
+            wrap(0.9 * t + 0.3 * np.sin(2 * np.pi * t / 3.0) + rng.normal(0, 0.005, n)),
+            np.cumsum(rng.normal(0, 0.01, n)) * 0.1,
+        ]
+    )
     return t, q
 
 
@@ -141,11 +143,18 @@ def fast_task(n: int) -> pd.DataFrame:
     3000), slower movement of the other joints and 0.3 deg of noise."""
     t = np.arange(n) * DT
     noise = np.random.default_rng(4).normal(0, 0.3, (n, 3))
-    return make_task(n=n, dt=DT, shoulder_elevation_deg=30 + 80 * minimum_jerk(t, 3000 * DT - 0.15, 0.3)
-                     + 10 * np.sin(2 * np.pi * t / 5) + noise[:, 0],
-                     shoulder_plane_of_elevation_deg=60 + 30 * np.sin(2 * np.pi * t / 9) + noise[:, 1],
-                     elbow_flexion_deg=60 + 20 * np.sin(t) + noise[:, 2], trunk_flexion_deg=10 * np.sin(t / 4),
-                     hand_force_z_N=-30.0)
+    return make_task(
+        n=n,
+        dt=DT,
+        shoulder_elevation_deg=30
+        + 80 * minimum_jerk(t, 3000 * DT - 0.15, 0.3)
+        + 10 * np.sin(2 * np.pi * t / 5)
+        + noise[:, 0],
+        shoulder_plane_of_elevation_deg=60 + 30 * np.sin(2 * np.pi * t / 9) + noise[:, 1],
+        elbow_flexion_deg=60 + 20 * np.sin(t) + noise[:, 2],
+        trunk_flexion_deg=10 * np.sin(t / 4),
+        hand_force_z_N=-30.0,
+    )
 
 
 def test_a_task_analysed_in_parts_gives_the_whole_tasks_results():
@@ -207,8 +216,15 @@ def old_sto_text(table: pd.DataFrame, name: str) -> str:
     """An OpenSim storage file as the table writer of before wrote it, line by line (the oracle)."""
     numeric = table.select_dtypes(include=[np.number, bool]).astype(float)
     columns = ["time_s"] + [c for c in numeric.columns if c != "time_s"]
-    lines = [name, "version=1", f"nRows={len(numeric)}", f"nColumns={len(columns)}", "inDegrees=yes", "endheader",
-             "\t".join(["time"] + columns[1:])]
+    lines = [
+        name,
+        "version=1",
+        f"nRows={len(numeric)}",
+        f"nColumns={len(columns)}",
+        "inDegrees=yes",
+        "endheader",
+        "\t".join(["time"] + columns[1:]),
+    ]
     lines += ["\t".join(f"{v:.9g}" for v in row) for row in numeric[columns].to_numpy()]
     return "\n".join(lines) + "\n"
 
@@ -284,8 +300,12 @@ def test_analyze_streams_a_long_task_file_through_the_core_and_into_the_result_f
     task.to_parquet(tmp_path / "task.parquet")
     whole = sf.analyze(task, sf.Subject.percentile("50M"))
     forces = [c for c in whole.columns if c.endswith("_N")]
-    for source, suffix in (("task.csv", ".parquet"), ("task.parquet", ".parquet"), ("task.csv", ".csv"),
-                           ("task.csv", ".sto")):
+    for source, suffix in (
+        ("task.csv", ".parquet"),
+        ("task.parquet", ".parquet"),
+        ("task.csv", ".csv"),
+        ("task.csv", ".sto"),
+    ):
         output = tmp_path / f"result{suffix}"
         assert cli.main(["analyze", str(tmp_path / source), "-o", str(output)]) == 0
         if suffix == ".parquet":
@@ -404,7 +424,8 @@ def test_the_batch_workers_stream_a_long_task_and_its_results_are_the_whole_task
         assert np.abs(streamed[forces] - whole[forces]).to_numpy().max() < 1e-5
         row = result.index.set_index("subject").loc[run.id]
         assert row.frames == len(task) and row.peak_activation == pytest.approx(
-            whole[[c for c in whole.columns if c.startswith("activation_")]].to_numpy().max(), abs=1e-9)
+            whole[[c for c in whole.columns if c.startswith("activation_")]].to_numpy().max(), abs=1e-9
+        )
     again = batch.run_batch(batch.collect_tasks([path]), subjects, output=tmp_path / "out", workers=2)
     assert again.index.reused.all()
 
@@ -443,20 +464,48 @@ def test_the_report_of_a_long_streamed_result_reads_its_columns_and_one_frames_g
     assert cli.main(["analyze", str(tmp_path / "task.csv"), "-o", str(tmp_path / "result.parquet")]) == 0
     read_columns, geometry_frames = [], []
     read_parquet, run_geometry = pd.read_parquet, ShoulderModel.run_geometry
-    monkeypatch.setattr(pd, "read_parquet", lambda path, columns=None, **kw: read_columns.append(columns)
-                        or read_parquet(path, columns=columns, **kw))
-    monkeypatch.setattr(ShoulderModel, "run_geometry", lambda self, x: geometry_frames.append(len(x))
-                        or run_geometry(self, x))
-    assert cli.main(["report", str(tmp_path / "result.parquet"), "--task", str(tmp_path / "task.csv"),
-                     "-o", str(tmp_path / "streamed.pdf"), "--size", "420x300"]) == 0
+    monkeypatch.setattr(
+        pd,
+        "read_parquet",
+        lambda path, columns=None, **kw: read_columns.append(columns) or read_parquet(path, columns=columns, **kw),
+    )
+    monkeypatch.setattr(
+        ShoulderModel, "run_geometry", lambda self, x: geometry_frames.append(len(x)) or run_geometry(self, x)
+    )
+    assert (
+        cli.main(
+            [
+                "report",
+                str(tmp_path / "result.parquet"),
+                "--task",
+                str(tmp_path / "task.csv"),
+                "-o",
+                str(tmp_path / "streamed.pdf"),
+                "--size",
+                "420x300",
+            ]
+        )
+        == 0
+    )
     assert len(read_columns) == 1 and sorted(read_columns[0]) == sorted(report.RESULT_COLUMNS)
     assert geometry_frames == [2]
     monkeypatch.setattr(pd, "read_parquet", read_parquet)
     whole = pd.read_parquet(tmp_path / "result.parquet")
-    report.build_report(task, whole, sf.Subject.percentile("50M"), Options(), tmp_path / "whole.pdf",
-                        report.ReportInfo(task_name="result"), picture_size=(420, 300))
-    text = [subprocess.run(["pdftotext", "-layout", str(tmp_path / name), "-"], check=True, capture_output=True,
-                           text=True).stdout for name in ("streamed.pdf", "whole.pdf")]
+    report.build_report(
+        task,
+        whole,
+        sf.Subject.percentile("50M"),
+        Options(),
+        tmp_path / "whole.pdf",
+        report.ReportInfo(task_name="result"),
+        picture_size=(420, 300),
+    )
+    text = [
+        subprocess.run(
+            ["pdftotext", "-layout", str(tmp_path / name), "-"], check=True, capture_output=True, text=True
+        ).stdout
+        for name in ("streamed.pdf", "whole.pdf")
+    ]
     assert "Critical frame" in text[0] and text[0] == text[1]
 
 
@@ -483,8 +532,9 @@ def test_an_opensim_task_file_is_read_a_part_at_a_time(tmp_path, monkeypatch, ca
 
     for name in ("task.mot", "task.csv"):
         assert cli.main(["analyze", str(tmp_path / name), "-o", str(tmp_path / f"{name}.parquet")]) == 0
-    pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "task.mot.parquet"),
-                                  pd.read_parquet(tmp_path / "task.csv.parquet"))
+    pd.testing.assert_frame_equal(
+        pd.read_parquet(tmp_path / "task.mot.parquet"), pd.read_parquet(tmp_path / "task.csv.parquet")
+    )
     capsys.readouterr()
 
     lines = (tmp_path / "task.mot").read_text().splitlines()

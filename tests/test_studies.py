@@ -36,6 +36,7 @@ def table(out, name):
 
 # --- the command's files --------------------------------------------------------------------------------------------
 
+
 def test_every_study_writes_its_tables_figures_and_the_writeup(out):
     pngs = sorted(p.name for p in out.glob("*.png"))
     csvs = sorted(p.name for p in out.glob("*.csv"))
@@ -65,6 +66,7 @@ def test_cli_reproduce_one_study_and_bad_study(tmp_path, capsys):
 
 
 # --- study 1: load holding ------------------------------------------------------------------------------------------
+
 
 def test_load_holding_postures_put_the_hand_on_the_target_with_the_elbow_beside_the_trunk(out):
     postures = table(out, "load_holding_postures")
@@ -123,6 +125,7 @@ def test_load_holding_gh_force_and_capacity_follow_anthropometry(out):
 
 
 # --- study 2: dynamic reaches ---------------------------------------------------------------------------------------
+
 
 def test_flexion_strength_is_the_largest_load_within_capacity(out):
     strength = float(table(out, "reaches_strength")["strength_N"].iloc[0])
@@ -185,8 +188,13 @@ def test_reach_inertial_moment_is_the_arm_inertia_times_its_acceleration(out):
     start = np.concatenate([[0.0], np.cumsum(seg["length_m"].to_numpy())[:-1]])
     # the lateral axis is the humerus z axis and, at mid-pronation, the forearm's and hand's x axis
     # (docs/conventions.md: R_F = R_H Rz(elbow) Ry(pronation + 90 deg))
-    own = np.array([seg.loc["upper_arm", "inertia_z_kgm2"], seg.loc["forearm", "inertia_x_kgm2"],
-                    seg.loc["hand", "inertia_x_kgm2"]])
+    own = np.array(
+        [
+            seg.loc["upper_arm", "inertia_z_kgm2"],
+            seg.loc["forearm", "inertia_x_kgm2"],
+            seg.loc["hand", "inertia_x_kgm2"],
+        ]
+    )
     inertia = float((own + seg["mass_kg"] * (start + seg["com_m"]) ** 2).sum())
     peak_alpha = 10 / np.sqrt(3) * np.radians(reaches.ELEVATION_DEG) / duration**2
     assert dx[launch].max() == pytest.approx(inertia * peak_alpha, rel=0.1)
@@ -195,6 +203,7 @@ def test_reach_inertial_moment_is_the_arm_inertia_times_its_acceleration(out):
 
 
 # --- study 3: abduction ---------------------------------------------------------------------------------------------
+
 
 def test_abduction_agonists_and_inactive_muscles(out):
     ab = table(out, "abduction")
@@ -226,6 +235,7 @@ def test_abduction_moment_is_the_arm_weight_times_sine_elevation(out):
 
 
 # --- study 4: stability multiplier ----------------------------------------------------------------------------------
+
 
 def test_lower_stability_multiplier_raises_muscle_loads_and_switches_muscles(out):
     st = table(out, "stability")

@@ -7,10 +7,10 @@ import numpy as np
 import pandas as pd
 import pytest
 from scipy import stats
+from support import DATA
 
 import shoulder_fmu as sf
 from shoulder_fmu import population as pop
-from support import DATA
 
 SEGMENT_DATA = DATA / "segment_params" / "data"
 SEGMENTS = ("upper_arm", "forearm", "hand")
@@ -38,7 +38,9 @@ def proportional(sex: str, segment: str, mass: float, stature_m: float) -> dict:
     segment_mass = bsp[2] / 100 * mass
     length = comgyr[0] / 1000 / SAMPLE_STATURE_M[sex] * stature_m
     return {"mass_kg": segment_mass, "length_m": length} | {
-        f"inertia_{axis}_kgm2": segment_mass * (comgyr[column] / 100 * length) ** 2 for axis, column in GYRATION_COLUMN.items()}
+        f"inertia_{axis}_kgm2": segment_mass * (comgyr[column] / 100 * length) ** 2
+        for axis, column in GYRATION_COLUMN.items()
+    }
 
 
 def zatsiorsky(sex: str, parameter: str, segment: str, mass: float, stature_m: float) -> float:
@@ -53,7 +55,8 @@ def regression_parameters(sex: str, segment: str, mass: float, stature_m: float)
     """The Zatsiorsky regressions' mass (kg) and inertias (kg cm^2 -> kg m^2; ap about x, si about y, ml about z)."""
     return {"mass_kg": zatsiorsky(sex, "mass", segment, mass, stature_m)} | {
         f"inertia_{axis}_kgm2": zatsiorsky(sex, f"moi-{name}", segment, mass, stature_m) * 1e-4
-        for axis, name in (("x", "ap"), ("y", "si"), ("z", "ml"))}
+        for axis, name in (("x", "ap"), ("y", "si"), ("z", "ml"))
+    }
 
 
 def test_the_mean_tables_are_read_as_stated():
@@ -116,8 +119,12 @@ def working_population_grid(sex: str) -> tuple[np.ndarray, np.ndarray]:
 def test_segment_parameters_stay_physical_over_the_working_population(sex):
     statures, masses = working_population_grid(sex)
     columns = ["mass_kg", "length_m", "com_m", "inertia_x_kgm2", "inertia_y_kgm2", "inertia_z_kgm2"]
-    grid = np.array([[sf.ShoulderModel(sf.Subject(float(h), float(m), sex)).segments()[columns].to_numpy()
-                      for m in masses] for h in statures])  # stature x mass x segment x column
+    grid = np.array(
+        [
+            [sf.ShoulderModel(sf.Subject(float(h), float(m), sex)).segments()[columns].to_numpy() for m in masses]
+            for h in statures
+        ]
+    )  # stature x mass x segment x column
     assert (grid > 0).all()
     inertias = grid[..., 3:]
     assert (np.diff(grid[..., 0], axis=1) > 0).all() and (np.diff(inertias, axis=1) > 0).all()  # heavier
@@ -136,14 +143,20 @@ def test_segment_parameters_stay_physical_over_the_working_population(sex):
 
 def test_centre_of_mass_ratios_follow_clauser_and_lengths_scale_with_stature():
     clauser = pd.read_csv(SEGMENT_DATA / "scaled-mass" / "clauser1969.csv").set_index("Claus")
-    small, large = sf.ShoulderModel(sf.Subject(1.6, 70, "male")).segments(), sf.ShoulderModel(sf.Subject(1.9, 70, "male")).segments()
+    small, large = (
+        sf.ShoulderModel(sf.Subject(1.6, 70, "male")).segments(),
+        sf.ShoulderModel(sf.Subject(1.9, 70, "male")).segments(),
+    )
     for segment in ("upper_arm", "forearm"):
         assert small.loc[segment, "com_m"] / small.loc[segment, "length_m"] == pytest.approx(
-            clauser.loc[REGRESSION_ROW[segment], "COM"] / 100, rel=1e-12)
+            clauser.loc[REGRESSION_ROW[segment], "COM"] / 100, rel=1e-12
+        )
     # lengths are proportional to stature
     np.testing.assert_allclose(large.length_m / small.length_m, 1.9 / 1.6, rtol=1e-12)
     # de Leva's (1996) mean male upper arm is 281.7 mm at 1741 mm stature
-    assert sf.ShoulderModel(sf.Subject(1.741, 73, "male")).segments().loc["upper_arm", "length_m"] == pytest.approx(0.2817)
+    assert sf.ShoulderModel(sf.Subject(1.741, 73, "male")).segments().loc["upper_arm", "length_m"] == pytest.approx(
+        0.2817
+    )
 
 
 def test_segment_masses_grow_with_body_mass():
@@ -152,13 +165,16 @@ def test_segment_masses_grow_with_body_mass():
     assert (heavy.mass_kg > light.mass_kg).all()
 
 
-@pytest.mark.parametrize("stature, mass, expected", [
-    (17.0, 80.0, "stature = 17 m is outside"),
-    (175.0, 80.0, "looks like centimetres"),
-    (1.75, -5.0, "mass = -5 kg is outside"),
-    (1.75, 1e4, "mass = 10000 kg is outside"),
-    (float("nan"), 80.0, "not a finite number"),
-])
+@pytest.mark.parametrize(
+    "stature, mass, expected",
+    [
+        (17.0, 80.0, "stature = 17 m is outside"),
+        (175.0, 80.0, "looks like centimetres"),
+        (1.75, -5.0, "mass = -5 kg is outside"),
+        (1.75, 1e4, "mass = 10000 kg is outside"),
+        (float("nan"), 80.0, "not a finite number"),
+    ],
+)
 def test_impossible_subjects_are_rejected_with_a_clear_message(stature, mass, expected):
     with pytest.raises(sf.InputError, match=expected):
         sf.ShoulderModel(sf.Subject(stature, mass, "male"))

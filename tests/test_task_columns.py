@@ -9,12 +9,12 @@ import sys
 import numpy as np
 import pandas as pd
 import pytest
+from support import make_task
 
 import shoulder_fmu as sf
 from shoulder_fmu.errors import InputWarning
 from shoulder_fmu.formats import read_task_any
 from shoulder_fmu.task import GIRDLE_COLUMNS, read_task, validate_task
-from support import make_task
 
 CLI = [str(pathlib.Path(sys.executable).with_name("shoulder-fmu"))]
 
@@ -24,17 +24,26 @@ def run(*args):
 
 
 def loaded_task() -> pd.DataFrame:
-    return make_task(3, dt=0.1, shoulder_plane_of_elevation_deg=30, shoulder_elevation_deg=[40, 50, 60],
-                     elbow_flexion_deg=45, hand_force_z_N=-40)
+    return make_task(
+        3,
+        dt=0.1,
+        shoulder_plane_of_elevation_deg=30,
+        shoulder_elevation_deg=[40, 50, 60],
+        elbow_flexion_deg=45,
+        hand_force_z_N=-40,
+    )
 
 
-@pytest.mark.parametrize("typo, meant", [
-    ("hand_force_Z_N", "hand_force_z_N"),            # the reported reproducers
-    ("elbow_flexon_deg", "elbow_flexion_deg"),
-    ("hand_force_z_lbf", "hand_force_z_N"),
-    ("shoulder_elevation_rad", "shoulder_elevation_deg"),
-    ("scapula_tilt", "scapula_tilt_deg"),
-])
+@pytest.mark.parametrize(
+    "typo, meant",
+    [
+        ("hand_force_Z_N", "hand_force_z_N"),  # the reported reproducers
+        ("elbow_flexon_deg", "elbow_flexion_deg"),
+        ("hand_force_z_lbf", "hand_force_z_N"),
+        ("shoulder_elevation_rad", "shoulder_elevation_deg"),
+        ("scapula_tilt", "scapula_tilt_deg"),
+    ],
+)
 def test_a_misspelt_column_is_an_error_naming_it_and_the_column_meant(tmp_path, typo, meant):
     task = loaded_task()
     task = task.rename(columns={meant: typo}) if meant in task else task.assign(**{typo: 1.0})
@@ -49,8 +58,9 @@ def test_a_misspelt_column_is_an_error_naming_it_and_the_column_meant(tmp_path, 
 
 
 def test_an_unrelated_column_lists_the_task_columns():
-    with pytest.raises(sf.InputError,
-                       match=r"field operator: unknown column: expected one of time_s, trunk_flexion_deg, "):
+    with pytest.raises(
+        sf.InputError, match=r"field operator: unknown column: expected one of time_s, trunk_flexion_deg, "
+    ):
         validate_task(loaded_task().assign(operator=1.0))
 
 
@@ -75,16 +85,22 @@ def test_a_column_given_twice_is_an_error_in_csv_parquet_and_data_frames(tmp_pat
     with pytest.raises(sf.InputError) as caught:
         read_task(tmp_path / "twice.csv")
     column = task.columns.get_loc("hand_force_z_N") + 1
-    assert str(caught.value) == (f"{tmp_path / 'twice.csv'}, line 2, field hand_force_z_N: the column is given twice "
-                                 f"(columns {column} and {len(task.columns) + 1}): expected each column once")
+    assert str(caught.value) == (
+        f"{tmp_path / 'twice.csv'}, line 2, field hand_force_z_N: the column is given twice "
+        f"(columns {column} and {len(task.columns) + 1}): expected each column once"
+    )
     doubled = pd.concat([task, task[["hand_force_z_N"]]], axis=1)
     with pytest.raises(sf.InputError, match="field hand_force_z_N: the column is given twice"):
         validate_task(doubled)
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    pq.write_table(pa.Table.from_arrays([pa.array(doubled.iloc[:, k]) for k in range(doubled.shape[1])],
-                                        names=list(doubled.columns)), tmp_path / "twice.parquet")
+    pq.write_table(
+        pa.Table.from_arrays(
+            [pa.array(doubled.iloc[:, k]) for k in range(doubled.shape[1])], names=list(doubled.columns)
+        ),
+        tmp_path / "twice.parquet",
+    )
     with pytest.raises(sf.InputError, match="twice.parquet, field hand_force_z_N: the column is given twice"):
         read_task(tmp_path / "twice.parquet")
 
@@ -103,8 +119,9 @@ def test_the_measured_girdle_columns_are_valid_and_passed_through():
 
 
 def test_angles_that_look_like_radians_warn_and_degrees_do_not(tmp_path):
-    radians = make_task(3, dt=0.1, shoulder_plane_of_elevation_deg=0.5, shoulder_elevation_deg=[0.7, 1.2, 1.57],
-                        elbow_flexion_deg=0.8)
+    radians = make_task(
+        3, dt=0.1, shoulder_plane_of_elevation_deg=0.5, shoulder_elevation_deg=[0.7, 1.2, 1.57], elbow_flexion_deg=0.8
+    )
     with pytest.warns(InputWarning, match=r"the largest 1.57 in shoulder_elevation_deg\): these look like radians"):
         validate_task(radians, source="rad.csv")
     import warnings
@@ -123,10 +140,13 @@ def test_angles_that_look_like_radians_warn_and_degrees_do_not(tmp_path):
 def test_duplicate_columns_in_storage_and_process_simulate_tables(tmp_path):
     """Reproducers: pandas raised ValueError or silently kept the last of two equal columns."""
     mot = tmp_path / "twice.mot"
-    mot.write_text("twice\nnRows=1\nnColumns=3\ninDegrees=yes\nendheader\n"
-                   "time\tshoulder_elevation_deg\tshoulder_elevation_deg\n0\t10\t80\n")
-    with pytest.raises(sf.InputError,
-                       match="twice.mot, line 6, field shoulder_elevation_deg: the column is given twice"):
+    mot.write_text(
+        "twice\nnRows=1\nnColumns=3\ninDegrees=yes\nendheader\n"
+        "time\tshoulder_elevation_deg\tshoulder_elevation_deg\n0\t10\t80\n"
+    )
+    with pytest.raises(
+        sf.InputError, match="twice.mot, line 6, field shoulder_elevation_deg: the column is given twice"
+    ):
         read_task_any(mot)
     ps = tmp_path / "twice_ps.csv"
     ps.write_text("time_s,right_elbow_rx_rad,right_elbow_rx_rad\n0,0.1,0.2\n")
@@ -139,8 +159,14 @@ def test_a_misspelt_load_column_in_a_process_simulate_table(tmp_path):
 
     columns = sorted(load_mapping().sources("right"))
     path = tmp_path / "ps.csv"
-    path.write_text("time_s," + ",".join(f"{c}_rad" for c in columns) + ",hand_force_Z_N\n"
-                    + "0," + ",".join(["0.2"] * len(columns)) + ",-40\n")
+    path.write_text(
+        "time_s,"
+        + ",".join(f"{c}_rad" for c in columns)
+        + ",hand_force_Z_N\n"
+        + "0,"
+        + ",".join(["0.2"] * len(columns))
+        + ",-40\n"
+    )
     with pytest.raises(sf.InputError, match="field hand_force_Z_N: unknown column: did you mean 'hand_force_z_N'"):
         read_task_any(path)
     with pytest.warns(InputWarning, match="hand_force_Z_N are not joint-angle or task columns"):
@@ -152,7 +178,16 @@ def test_batch_refuses_extra_columns_unless_allowed(tmp_path):
     loaded_task().assign(operator=7.0).to_csv(tmp_path / "extra.csv", index=False)
     out = run("batch", tmp_path / "extra.csv", "-o", tmp_path / "out", "-j", "1", "--no-progress", "--static")
     assert out.returncode == 2 and "field operator: unknown column" in out.stderr
-    out = run("batch", tmp_path / "extra.csv", "-o", tmp_path / "out", "-j", "1", "--no-progress", "--static",
-              "--ignore-extra-columns")
+    out = run(
+        "batch",
+        tmp_path / "extra.csv",
+        "-o",
+        tmp_path / "out",
+        "-j",
+        "1",
+        "--no-progress",
+        "--static",
+        "--ignore-extra-columns",
+    )
     assert out.returncode == 0, out.stderr
     assert pd.read_csv(tmp_path / "out" / "index.csv").status.eq("ok").all()

@@ -7,6 +7,7 @@ import warnings
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
+from support import make_task
 
 import shoulder_fmu as sf
 from shoulder_fmu.analysis import OUTPUT_COLUMNS, analyze
@@ -14,13 +15,16 @@ from shoulder_fmu.errors import InputWarning
 from shoulder_fmu.kinematics import trunk_body_angles
 from shoulder_fmu.model import Options
 from shoulder_fmu.task import validate_task
-from support import make_task
 
 TRUNK = ["trunk_flexion_deg", "trunk_lateral_bend_deg", "trunk_axial_rotation_deg"]
 LOADS = [[f"hand_force_{a}_N" for a in "xyz"], [f"hand_moment_{a}_Nm" for a in "xyz"]]
 #: the global xyz outputs, three columns each (positions, forces, moments)
-VECTORS = [[f"{c[: -len(f'_x_{unit}')]}_{a}_{unit}" for a in "xyz"] for c in OUTPUT_COLUMNS for unit in ("N", "Nm", "m")
-           if c.endswith(f"_x_{unit}")]
+VECTORS = [
+    [f"{c[: -len(f'_x_{unit}')]}_{a}_{unit}" for a in "xyz"]
+    for c in OUTPUT_COLUMNS
+    for unit in ("N", "Nm", "m")
+    if c.endswith(f"_x_{unit}")
+]
 
 
 def Rz(degrees: float) -> np.ndarray:
@@ -43,11 +47,22 @@ def turned(task, heading_deg: float):
 
 def static_task():
     n = 6
-    return make_task(n, dt=0.1, trunk_flexion_deg=np.linspace(0, 40, n), trunk_lateral_bend_deg=np.linspace(-10, 15, n),
-                     trunk_axial_rotation_deg=np.linspace(-20, 30, n), shoulder_plane_of_elevation_deg=60,
-                     shoulder_elevation_deg=np.linspace(30, 100, n), shoulder_axial_rotation_deg=20,
-                     elbow_flexion_deg=70, hand_force_x_N=8, hand_force_y_N=-15, hand_force_z_N=-45,
-                     hand_moment_x_Nm=0.5, hand_moment_z_Nm=-0.3)
+    return make_task(
+        n,
+        dt=0.1,
+        trunk_flexion_deg=np.linspace(0, 40, n),
+        trunk_lateral_bend_deg=np.linspace(-10, 15, n),
+        trunk_axial_rotation_deg=np.linspace(-20, 30, n),
+        shoulder_plane_of_elevation_deg=60,
+        shoulder_elevation_deg=np.linspace(30, 100, n),
+        shoulder_axial_rotation_deg=20,
+        elbow_flexion_deg=70,
+        hand_force_x_N=8,
+        hand_force_y_N=-15,
+        hand_force_z_N=-45,
+        hand_moment_x_Nm=0.5,
+        hand_moment_z_Nm=-0.3,
+    )
 
 
 @pytest.mark.parametrize("heading", [35.0, 120.0, 182.0, -150.0])
@@ -60,8 +75,12 @@ def test_turning_the_task_about_the_vertical_turns_the_global_outputs_only(headi
         moved = analyze(turned(task, heading), subject, options)
     assert (moved.frame_status < 2).all()
     for columns in VECTORS:
-        np.testing.assert_allclose(moved[columns].to_numpy(), base[columns].to_numpy() @ Rz(heading).T,
-                                   atol=1e-7 * max(1.0, np.abs(base[columns].to_numpy()).max()), err_msg=columns[0])
+        np.testing.assert_allclose(
+            moved[columns].to_numpy(),
+            base[columns].to_numpy() @ Rz(heading).T,
+            atol=1e-7 * max(1.0, np.abs(base[columns].to_numpy()).max()),
+            err_msg=columns[0],
+        )
     scalars = [c for c in OUTPUT_COLUMNS if not any(c in columns for columns in VECTORS)]
     assert "muscle_middle_deltoid_N" in scalars and "gh_force_N" in scalars and "gh_force_x_N" not in scalars
     np.testing.assert_allclose(moved[scalars].to_numpy(), base[scalars].to_numpy(), rtol=1e-7, atol=1e-6)
@@ -90,8 +109,14 @@ def test_the_whole_range_is_computed_and_doubtful_postures_warn():
     # flexed 40 deg and turned 170 deg about the vertical is not doubtful (its task flexion is -40 deg, about x)
     cases = [((10, -60.5, 5), True), ((120, 0, 0), True), ((-90, 0, 0), True), ((40, 10, 0, 170), False)]
     for trunk, flagged in cases:
-        task = make_task(1, **dict(zip(TRUNK, trunk)), shoulder_plane_of_elevation_deg=80, shoulder_elevation_deg=70,
-                         elbow_flexion_deg=30, hand_force_z_N=-20)
+        task = make_task(
+            1,
+            **dict(zip(TRUNK, trunk)),
+            shoulder_plane_of_elevation_deg=80,
+            shoulder_elevation_deg=70,
+            elbow_flexion_deg=30,
+            hand_force_z_N=-20,
+        )
         if len(trunk) == 4:
             task = turned(task, trunk[3])
             assert task.trunk_flexion_deg.iloc[0] < -30
@@ -101,8 +126,11 @@ def test_the_whole_range_is_computed_and_doubtful_postures_warn():
         messages = [str(w.message) for w in caught if issubclass(w.category, InputWarning)]
         assert bool(messages) == flagged, (trunk, messages)
         assert result.frame_status.iloc[0] < 2 and result.equilibrium_residual_N.iloc[0] < 1e-6
-    with pytest.warns(InputWarning, match=r"task row 1: trunk flexion 0.0 deg, lateral bend -60.5 deg about the body's"
-                                          r" own axes \(1 of 2 frames beyond flexion -30 to 90 deg or bend \+-45"):
+    with pytest.warns(
+        InputWarning,
+        match=r"task row 1: trunk flexion 0.0 deg, lateral bend -60.5 deg about the body's"
+        r" own axes \(1 of 2 frames beyond flexion -30 to 90 deg or bend \+-45",
+    ):
         validate_task(make_task(2, trunk_lateral_bend_deg=[0, -60.5], shoulder_elevation_deg=40))
 
 

@@ -23,18 +23,31 @@ def subcommands() -> dict[str, argparse.ArgumentParser]:
 def shown_strings(path):
     """(line, text) of every string constant in a module except docstrings (developer documentation)."""
     tree = ast.parse(path.read_text())
-    docstrings = {id(node.body[0].value) for node in ast.walk(tree)
-                  if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef))
-                  and node.body and isinstance(node.body[0], ast.Expr) and isinstance(node.body[0].value, ast.Constant)}
-    return [(node.lineno, node.value) for node in ast.walk(tree)
-            if isinstance(node, ast.Constant) and isinstance(node.value, str) and id(node) not in docstrings]
+    docstrings = {
+        id(node.body[0].value)
+        for node in ast.walk(tree)
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef))
+        and node.body
+        and isinstance(node.body[0], ast.Expr)
+        and isinstance(node.body[0].value, ast.Constant)
+    }
+    return [
+        (node.lineno, node.value)
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Constant) and isinstance(node.value, str) and id(node) not in docstrings
+    ]
 
 
 def test_the_pattern_finds_internal_citations_and_spares_the_random_seed():
     for internal in ("(seed 2.4.2)", "the seed's figure 2", "SPEC 5.1 columns", "seed §2.5", "The seed measured"):
         assert INTERNAL.search(internal), internal
-    for fine in ("--seed 1", "random seed: the same seed gives the same workers", "seed 1; capable =",
-                 "specific tension", "Dickerson, Chaffin & Hughes (2007)"):
+    for fine in (
+        "--seed 1",
+        "random seed: the same seed gives the same workers",
+        "seed 1; capable =",
+        "specific tension",
+        "Dickerson, Chaffin & Hughes (2007)",
+    ):
         assert not INTERNAL.search(fine), fine
 
 
@@ -77,8 +90,11 @@ def test_strings_the_package_shows_do_not_cite_internal_names():
     found = []
     for folder in ("shoulder_fmu", "adapters"):
         for path in sorted((REPO / folder).rglob("*.py")):
-            found += [f"{path.relative_to(REPO)}:{line}: {text[:80]!r}" for line, text in shown_strings(path)
-                      if INTERNAL.search(text)]
+            found += [
+                f"{path.relative_to(REPO)}:{line}: {text[:80]!r}"
+                for line, text in shown_strings(path)
+                if INTERNAL.search(text)
+            ]
     assert found == []
 
 

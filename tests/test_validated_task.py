@@ -5,21 +5,27 @@ checked, and a bad one gets the error naming the row and the field."""
 import numpy as np
 import pandas as pd
 import pytest
+from support import make_task
 
 import shoulder_fmu as sf
 from shoulder_fmu import analysis, geometry, render, report
 from shoulder_fmu import task as task_module
 from shoulder_fmu.errors import InputError
 from shoulder_fmu.task import ValidatedTask, checked_task
-from support import make_task
 
 SUBJECT = sf.Subject.percentile("50M")
 SMALL = (320, 240)
 
 
 def reach() -> pd.DataFrame:
-    return make_task(4, dt=0.2, shoulder_elevation_deg=[20.0, 45.0, 70.0, 60.0], shoulder_plane_of_elevation_deg=60.0,
-                     elbow_flexion_deg=40.0, hand_force_z_N=-30.0)
+    return make_task(
+        4,
+        dt=0.2,
+        shoulder_elevation_deg=[20.0, 45.0, 70.0, 60.0],
+        shoulder_plane_of_elevation_deg=60.0,
+        elbow_flexion_deg=40.0,
+        hand_force_z_N=-30.0,
+    )
 
 
 def bad_reach() -> pd.DataFrame:

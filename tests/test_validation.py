@@ -64,21 +64,36 @@ def test_the_task_is_the_posture_of_the_posed_subject_model(model, trial):
         q = {n: (v if n.endswith(("_tx", "_ty", "_tz")) else rad(v)) for n, v in zip(names[1:], data[k, 1:])}
         thorax, clavicle, scapula, humerus = isb_frames(model, model.body_poses(q))
         row = trial.task.iloc[k]
-        trunk = Rotation.from_euler("XYZ", [-rad(row.trunk_flexion_deg), rad(row.trunk_lateral_bend_deg),
-                                            rad(row.trunk_axial_rotation_deg)]).as_matrix() @ upright_thorax
+        trunk = (
+            Rotation.from_euler(
+                "XYZ", [-rad(row.trunk_flexion_deg), rad(row.trunk_lateral_bend_deg), rad(row.trunk_axial_rotation_deg)]
+            ).as_matrix()
+            @ upright_thorax
+        )
         np.testing.assert_allclose(trunk, opensim_to_task @ thorax, atol=1e-9)
-        arm = Rotation.from_euler("YXY", [rad(row.shoulder_plane_of_elevation_deg), -rad(row.shoulder_elevation_deg),
-                                          rad(row.shoulder_axial_rotation_deg)]).as_matrix()
+        arm = Rotation.from_euler(
+            "YXY",
+            [
+                rad(row.shoulder_plane_of_elevation_deg),
+                -rad(row.shoulder_elevation_deg),
+                rad(row.shoulder_axial_rotation_deg),
+            ],
+        ).as_matrix()
         np.testing.assert_allclose(arm, thorax.T @ humerus, atol=1e-9)
         # the arm's direction as docs/conventions.md writes it: (sin p sin e, -cos e, cos p sin e)
         p, e = rad(row.shoulder_plane_of_elevation_deg), rad(row.shoulder_elevation_deg)
-        np.testing.assert_allclose([np.sin(p) * np.sin(e), -np.cos(e), np.cos(p) * np.sin(e)], -thorax.T @ humerus[:, 1],
-                                   atol=1e-9)
+        np.testing.assert_allclose(
+            [np.sin(p) * np.sin(e), -np.cos(e), np.cos(p) * np.sin(e)], -thorax.T @ humerus[:, 1], atol=1e-9
+        )
         protraction, elevation = rad(row.clavicle_protraction_deg), rad(row.clavicle_elevation_deg)
-        np.testing.assert_allclose([np.sin(protraction) * np.cos(elevation), np.sin(elevation),
-                                    np.cos(protraction) * np.cos(elevation)], thorax.T @ clavicle, atol=1e-9)
-        blade = Rotation.from_euler("YXZ", [rad(row.scapula_protraction_deg), -rad(row.scapula_lateral_rotation_deg),
-                                            rad(row.scapula_tilt_deg)]).as_matrix()
+        np.testing.assert_allclose(
+            [np.sin(protraction) * np.cos(elevation), np.sin(elevation), np.cos(protraction) * np.cos(elevation)],
+            thorax.T @ clavicle,
+            atol=1e-9,
+        )
+        blade = Rotation.from_euler(
+            "YXZ", [rad(row.scapula_protraction_deg), -rad(row.scapula_lateral_rotation_deg), rad(row.scapula_tilt_deg)]
+        ).as_matrix()
         np.testing.assert_allclose(blade, thorax.T @ scapula, atol=1e-9)
         # the elbow is held straight in these trials; the forearm's 0 is mid-position, the model's 0 the palm forward
         assert row.elbow_flexion_deg == pytest.approx(np.degrees(q["elbow_flexion"]), abs=1e-9)
@@ -92,8 +107,11 @@ def test_the_reference_is_the_source_muscles_weighted_by_their_forces(model, tri
     np.testing.assert_array_equal(trial.reference["anterior_deltoid"], raw["DeltoideusClavicle_A"])
     np.testing.assert_array_equal(trial.reference["biceps_1"], raw["BIC_long"])
     a, p = 543.2, 326.2  # max isometric forces of Supraspinatus_A and _P in the subject model (N)
-    np.testing.assert_allclose(trial.reference["supraspinatus"],
-                               (a * raw["Supraspinatus_A"] + p * raw["Supraspinatus_P"]) / (a + p), rtol=1e-12)
+    np.testing.assert_allclose(
+        trial.reference["supraspinatus"],
+        (a * raw["Supraspinatus_A"] + p * raw["Supraspinatus_P"]) / (a + p),
+        rtol=1e-12,
+    )
     # every one of the reference's 33 muscles is compared, once
     sources = [m for muscles in validation.element_sources().values() for m in muscles]
     assert sorted(sources) == sorted(raw.columns.drop("time_s"))
@@ -103,8 +121,12 @@ def test_the_document_holds_the_numbers_of_a_rerun(model, trial):
     estimate = validation.estimate_subject(model)
     runs = {g: validation.run_trial(trial, estimate.subject, g) for g in validation.GIRDLES}
     doc = (REPO / "docs/validation.md").read_text()
-    lines = [*validation.subject_rows(estimate)[2:], *validation.trial_section(TRIAL, runs),
-             *validation.gh_rows(list(runs.values()))[2:], *validation.rhythm_rows([runs["rhythm"]])[2:]]
+    lines = [
+        *validation.subject_rows(estimate)[2:],
+        *validation.trial_section(TRIAL, runs),
+        *validation.gh_rows(list(runs.values()))[2:],
+        *validation.rhythm_rows([runs["rhythm"]])[2:],
+    ]
     missing = [line for line in lines if line.strip() and line not in doc]
     assert missing == [], "docs/validation.md is stale: rerun `shoulder-fmu validate`"
     for run in runs.values():

@@ -9,7 +9,6 @@ import subprocess
 import numpy as np
 import pytest
 from scipy.optimize import minimize
-
 from support import REPO
 
 SRC = REPO / "shoulder_fmu" / "core"
@@ -18,22 +17,53 @@ ARC = 6
 
 
 class WrapPath(ctypes.Structure):
-    _fields_ = [("t0", ctypes.c_double * 3), ("t1", ctypes.c_double * 3), ("length", ctypes.c_double),
-                ("arc_length", ctypes.c_double),
-                ("narc", ctypes.c_int), ("arc", (ctypes.c_double * 3) * MAXPATH)]
+    _fields_ = [
+        ("t0", ctypes.c_double * 3),
+        ("t1", ctypes.c_double * 3),
+        ("length", ctypes.c_double),
+        ("arc_length", ctypes.c_double),
+        ("narc", ctypes.c_int),
+        ("arc", (ctypes.c_double * 3) * MAXPATH),
+    ]
 
 
 @pytest.fixture(scope="module")
 def wrap(tmp_path_factory):
     lib = tmp_path_factory.mktemp("wrap") / "libwrap.so"
-    subprocess.run(["cc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2", "-shared", "-fPIC",
-                    f"-I{SRC / 'include'}", f"-I{SRC / 'src'}", str(SRC / "src" / "wrap.c"), "-o", str(lib), "-lm"],
-                   check=True)
+    subprocess.run(
+        [
+            "cc",
+            "-std=c99",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-pedantic",
+            "-O2",
+            "-shared",
+            "-fPIC",
+            f"-I{SRC / 'include'}",
+            f"-I{SRC / 'src'}",
+            str(SRC / "src" / "wrap.c"),
+            "-o",
+            str(lib),
+            "-lm",
+        ],
+        check=True,
+    )
     so = ctypes.CDLL(str(lib))
     v3 = ctypes.c_double * 3
     so.sm_wrap_sphere.argtypes = [ctypes.POINTER(WrapPath), v3, v3, v3, ctypes.c_double, ctypes.c_int]
-    so.sm_wrap_cylinder.argtypes = [ctypes.POINTER(WrapPath), v3, v3, v3, v3, ctypes.c_double, ctypes.c_double,
-                                    ctypes.c_void_p, ctypes.c_int]
+    so.sm_wrap_cylinder.argtypes = [
+        ctypes.POINTER(WrapPath),
+        v3,
+        v3,
+        v3,
+        v3,
+        ctypes.c_double,
+        ctypes.c_double,
+        ctypes.c_void_p,
+        ctypes.c_int,
+    ]
 
     def sphere(a, b, c, r):
         w = WrapPath()
@@ -59,8 +89,9 @@ def ellipsoid(wrap, tmp_path_factory):
         axes, c = np.eye(3) if axes is None else axes, np.zeros(3) if c is None else c
         w = WrapPath()
         state = warm9(*(warm if warm is not None else np.zeros(9)))
-        hit = so.sm_wrap_ellipsoid(ctypes.byref(w), v3(*a), v3(*b), v3(*c), m9(*np.ravel(axes)), v3(*radii),
-                                   ctypes.byref(state), ARC)
+        hit = so.sm_wrap_ellipsoid(
+            ctypes.byref(w), v3(*a), v3(*b), v3(*c), m9(*np.ravel(axes)), v3(*radii), ctypes.byref(state), ARC
+        )
         return hit, w, np.array(state)
 
     return solve
@@ -98,8 +129,13 @@ def shortest_over_sphere(a, b, c, r, n=6, seed=0):
         g = (1 - t) * ua + t * ub + 0.3 * rng.normal(size=(n, 3))
         g /= np.linalg.norm(g, axis=1, keepdims=True)
         x0 = np.r_[np.arccos(g[:, 2]), np.arctan2(g[:, 1], g[:, 0])]
-        res = minimize(length, x0, constraints=[{"type": "ineq", "fun": visible}], method="SLSQP",
-                       options={"maxiter": 500, "ftol": 1e-12})
+        res = minimize(
+            length,
+            x0,
+            constraints=[{"type": "ineq", "fun": visible}],
+            method="SLSQP",
+            options={"maxiter": 500, "ftol": 1e-12},
+        )
         if res.success and np.all(visible(res.x) > -1e-9):
             best = min(best, length(res.x))
     return best
@@ -176,8 +212,13 @@ def shortest_over_cylinder(a, b, c, axis, r, n=6):
     for sign in (1, -1):  # both ways round
         target = phb if np.sign(phb) == sign else phb + sign * 2 * np.pi
         x0 = np.r_[np.linspace(0.1, 0.9, n) * target, np.linspace(np.dot(a - c, k), np.dot(b - c, k), n)]
-        res = minimize(length, x0, constraints=[{"type": "ineq", "fun": visible}], method="SLSQP",
-                       options={"maxiter": 500, "ftol": 1e-13})
+        res = minimize(
+            length,
+            x0,
+            constraints=[{"type": "ineq", "fun": visible}],
+            method="SLSQP",
+            options={"maxiter": 500, "ftol": 1e-13},
+        )
         if res.success and np.all(visible(res.x) > -1e-9):
             best = min(best, length(res.x))
     return best
@@ -289,7 +330,7 @@ def test_ellipsoid_wrap_is_the_shortest_path_and_pulls_along_its_free_segments(e
         for t, end, integrated in ((t0, a, False), (t1, b, True)):
             # t1 ends the integrated geodesic: on the surface within the integration error
             assert np.linalg.norm(t / radii) == pytest.approx(1.0, abs=1e-5 if integrated else 1e-12)
-            assert np.dot(t / radii ** 2, end - t) == pytest.approx(0.0, abs=1e-5)  # the free segment is tangent
+            assert np.dot(t / radii**2, end - t) == pytest.approx(0.0, abs=1e-5)  # the free segment is tangent
         oracle = shortest_over_ellipsoid(a, b, radii, t0, t1, n=60)
         # the oracle's 60 chords cut the corners of the arc (by up to a few micrometres here): a lower bound
         assert oracle - 1e-7 <= w.length <= oracle + 4e-6  # (and the geodesic's integration error, ~1e-8 m)

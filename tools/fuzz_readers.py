@@ -61,10 +61,19 @@ OPTIONS = {"c3d": {"subject_prefix": "Viktor"}}
 #: joint mappings of the OpenSim seed files' coordinates (without one a .mot of model coordinates is refused
 #: before its numbers are read): the humerothoracic angles and the elbow, one to one
 MOT_MAPPINGS = {
-    name: "[angles.right]\n" + "".join(f"{model} = {{ sources = {{ {coordinate} = 1.0 }} }}\n"
-                                        for model, coordinate in zip(
-                                            ("shoulder_plane_of_elevation_deg", "shoulder_elevation_deg",
-                                             "shoulder_axial_rotation_deg", "elbow_flexion_deg"), coordinates))
+    name: "[angles.right]\n"
+    + "".join(
+        f"{model} = {{ sources = {{ {coordinate} = 1.0 }} }}\n"
+        for model, coordinate in zip(
+            (
+                "shoulder_plane_of_elevation_deg",
+                "shoulder_elevation_deg",
+                "shoulder_axial_rotation_deg",
+                "elbow_flexion_deg",
+            ),
+            coordinates,
+        )
+    )
     for name, coordinates in {
         "inverse_kin.mot": ("shoulder_plane", "shoulder_ele", "shoulder_rotation", "elbow_flexion"),
         "ABD01.mot": ("plane_elv", "shoulder_elv", "axial_rot", "elbow_flexion"),
@@ -84,11 +93,50 @@ def _reader(fmt: str, seed_file: pathlib.Path | None = None, tmp: pathlib.Path |
     return lambda path: read_task_any(path, format=None if detect else fmt, **options)
 
 
-NUMBERS = [b"1e308", b"-1e308", b"nan", b"inf", b"0", b"-0", b"999999999999", b"1e-308", b"-1", b"", b"65535",
-           b"4294967296", b"0x10", b"1,5"]
-TOKENS = [b"#", b",", b"\t", b'"', b"{", b"}", b"\n", b"endheader", b"ROOT", b"JOINT", b"End Site", b"MOTION",
-          b"Frames:", b"CHANNELS 6", b"OFFSET", b"seg ang", b"jnt loc", b"ANT 0 3 0 0 #", b"FRM 1e308 #",
-          b"LOC #", b"\x00", b"\xff\xfe", b"PathFileType", b"mixamorig:", b"time_s", b"nRows=99999999"]
+NUMBERS = [
+    b"1e308",
+    b"-1e308",
+    b"nan",
+    b"inf",
+    b"0",
+    b"-0",
+    b"999999999999",
+    b"1e-308",
+    b"-1",
+    b"",
+    b"65535",
+    b"4294967296",
+    b"0x10",
+    b"1,5",
+]
+TOKENS = [
+    b"#",
+    b",",
+    b"\t",
+    b'"',
+    b"{",
+    b"}",
+    b"\n",
+    b"endheader",
+    b"ROOT",
+    b"JOINT",
+    b"End Site",
+    b"MOTION",
+    b"Frames:",
+    b"CHANNELS 6",
+    b"OFFSET",
+    b"seg ang",
+    b"jnt loc",
+    b"ANT 0 3 0 0 #",
+    b"FRM 1e308 #",
+    b"LOC #",
+    b"\x00",
+    b"\xff\xfe",
+    b"PathFileType",
+    b"mixamorig:",
+    b"time_s",
+    b"nRows=99999999",
+]
 EXTREME_WORDS = [0, 1, 0x7F, 0x80, 0xFF, 0x7FFF, 0x8000, 0xFFFF, 0x7FFFFFFF, 0x80000000, 0xFFFFFFFF]
 _NUMBER = re.compile(rb"-?\d+(\.\d+)?([eE][-+]?\d+)?")
 
@@ -109,30 +157,30 @@ def mutate(seed: bytes, rng: np.random.Generator, hot: int = 0) -> bytes:
     for _ in range(int(rng.integers(1, 5))):
         kind = int(rng.integers(0, 10 if text else 7))
         i = pos()
-        if kind == 0 and data:                                     # flip a bit
+        if kind == 0 and data:  # flip a bit
             data[i] ^= 1 << int(rng.integers(0, 8))
-        elif kind == 1 and data:                                   # a byte to an extreme or random value
+        elif kind == 1 and data:  # a byte to an extreme or random value
             data[i] = int(rng.choice([0, 1, 0x7F, 0x80, 0xFF, int(rng.integers(0, 256))]))
-        elif kind == 2:                                            # a 16- or 32-bit word to an extreme count
+        elif kind == 2:  # a 16- or 32-bit word to an extreme count
             width = int(rng.choice([2, 4]))
             word = int(rng.choice(EXTREME_WORDS)) & (2 ** (8 * width) - 1)
             data[i : i + width] = word.to_bytes(width, "little" if rng.random() < 0.5 else "big")
-        elif kind == 3:                                            # delete a range
+        elif kind == 3:  # delete a range
             del data[i : i + int(rng.integers(1, 65))]
-        elif kind == 4:                                            # duplicate a range
+        elif kind == 4:  # duplicate a range
             j = i + int(rng.integers(1, 257))
             data[i:i] = data[i:j]
-        elif kind == 5:                                            # random bytes over a range
+        elif kind == 5:  # random bytes over a range
             n = int(rng.integers(1, 17))
             data[i : i + n] = rng.integers(0, 256, n, dtype=np.uint8).tobytes()
-        elif kind == 6:                                            # cut the file
+        elif kind == 6:  # cut the file
             del data[i:]
-        elif kind == 7:                                            # a number replaced
+        elif kind == 7:  # a number replaced
             numbers = list(_NUMBER.finditer(bytes(data)))
             if numbers:
                 m = numbers[int(rng.integers(0, len(numbers)))]
                 data[m.start() : m.end()] = NUMBERS[int(rng.integers(0, len(NUMBERS)))]
-        elif kind == 8:                                            # a line deleted, doubled or swapped
+        elif kind == 8:  # a line deleted, doubled or swapped
             lines = bytes(data).split(b"\n")
             if len(lines) > 1:
                 a, b = (int(v) for v in rng.integers(0, len(lines), 2))
@@ -144,7 +192,7 @@ def mutate(seed: bytes, rng: np.random.Generator, hot: int = 0) -> bytes:
                 else:
                     lines[a], lines[b] = lines[b], lines[a]
                 data = bytearray(b"\n".join(lines))
-        else:                                                      # a format's token inserted
+        else:  # a format's token inserted
             data[i:i] = TOKENS[int(rng.integers(0, len(TOKENS)))]
     return bytes(data)
 
@@ -153,7 +201,7 @@ def mutate(seed: bytes, rng: np.random.Generator, hot: int = 0) -> bytes:
 class Outcome:
     fmt: str
     index: int
-    kind: str        # "task", "input_error", "other_exception", "hang", "crash"
+    kind: str  # "task", "input_error", "other_exception", "hang", "crash"
     seconds: float
     detail: str = ""
 
@@ -231,8 +279,9 @@ def check(fmt: str, indices: list[int], seed: int, timeout_s: float = TIMEOUT_S)
     return out
 
 
-def run(formats: list[str], mutants: int, seed: int, jobs: int = 1, timeout_s: float = TIMEOUT_S,
-        progress=None) -> dict[str, dict]:
+def run(
+    formats: list[str], mutants: int, seed: int, jobs: int = 1, timeout_s: float = TIMEOUT_S, progress=None
+) -> dict[str, dict]:
     """Counts per format: mutants, tasks, input_errors, other_exceptions, hangs, crashes, slowest_s, examples."""
     results: dict[str, list[Outcome]] = {f: [] for f in formats}
     pending = [(f, list(range(k, min(k + CHUNK, mutants)))) for f in formats for k in range(0, mutants, CHUNK)]
@@ -259,11 +308,16 @@ def run(formats: list[str], mutants: int, seed: int, jobs: int = 1, timeout_s: f
     for f, outcomes in results.items():
         counts = collections.Counter(o.kind for o in outcomes)
         bad = [o for o in outcomes if o.kind not in ("task", "input_error")]
-        summary[f] = {"mutants": len(outcomes), "tasks": counts["task"], "input_errors": counts["input_error"],
-                      "other_exceptions": counts["other_exception"], "hangs": counts["hang"],
-                      "crashes": counts["crash"], "slowest_s": max((o.seconds for o in outcomes), default=0.0),
-                      "examples": [f"mutant {o.index}: {o.kind} {o.detail}"
-                                   for o in sorted(bad, key=lambda o: o.index)[:5]]}
+        summary[f] = {
+            "mutants": len(outcomes),
+            "tasks": counts["task"],
+            "input_errors": counts["input_error"],
+            "other_exceptions": counts["other_exception"],
+            "hangs": counts["hang"],
+            "crashes": counts["crash"],
+            "slowest_s": max((o.seconds for o in outcomes), default=0.0),
+            "examples": [f"mutant {o.index}: {o.kind} {o.detail}" for o in sorted(bad, key=lambda o: o.index)[:5]],
+        }
     return summary
 
 
@@ -273,8 +327,9 @@ def main(argv=None) -> int:
     parser.add_argument("--seed", type=int, default=13, help="random seed (default 13)")
     parser.add_argument("--formats", default=",".join(_seed_files()), help="comma-separated formats (default all)")
     parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
-    parser.add_argument("--timeout", type=float, default=TIMEOUT_S,
-                        help=f"seconds a read may take (default {TIMEOUT_S})")
+    parser.add_argument(
+        "--timeout", type=float, default=TIMEOUT_S, help=f"seconds a read may take (default {TIMEOUT_S})"
+    )
     args = parser.parse_args(argv)
     formats = [f.strip() for f in args.formats.split(",") if f.strip()]
     seeds = _seed_files()
@@ -282,16 +337,28 @@ def main(argv=None) -> int:
     if unknown:
         parser.error(f"no seed files for {', '.join(unknown)} (formats: {', '.join(seeds)})")
     started = time.perf_counter()
-    summary = run(formats, args.mutants, args.seed, args.jobs, args.timeout,
-                  progress=lambda f, n: print(f"  {f}: {n}", file=sys.stderr, flush=True) if n % 1000 == 0 else None)
-    print(f"seed {args.seed}, {args.mutants} mutants per format, read by the format's reader and by the detecting one; "
-          f"a read may take {args.timeout:g} s; {time.perf_counter() - started:.0f} s in all")
-    print(f"{'format':16} {'mutants':>8} {'task':>6} {'InputError':>10} {'other exc.':>10} {'hangs':>6} {'crashes':>8} "
-          f"{'slowest s':>9}  seed files")
+    summary = run(
+        formats,
+        args.mutants,
+        args.seed,
+        args.jobs,
+        args.timeout,
+        progress=lambda f, n: print(f"  {f}: {n}", file=sys.stderr, flush=True) if n % 1000 == 0 else None,
+    )
+    print(
+        f"seed {args.seed}, {args.mutants} mutants per format, read by the format's reader and by the detecting one; "
+        f"a read may take {args.timeout:g} s; {time.perf_counter() - started:.0f} s in all"
+    )
+    print(
+        f"{'format':16} {'mutants':>8} {'task':>6} {'InputError':>10} {'other exc.':>10} {'hangs':>6} {'crashes':>8} "
+        f"{'slowest s':>9}  seed files"
+    )
     for f in formats:
         s = summary[f]
-        print(f"{f:16} {s['mutants']:8d} {s['tasks']:6d} {s['input_errors']:10d} {s['other_exceptions']:10d} "
-              f"{s['hangs']:6d} {s['crashes']:8d} {s['slowest_s']:9.2f}  {', '.join(p.name for p in seeds[f])}")
+        print(
+            f"{f:16} {s['mutants']:8d} {s['tasks']:6d} {s['input_errors']:10d} {s['other_exceptions']:10d} "
+            f"{s['hangs']:6d} {s['crashes']:8d} {s['slowest_s']:9.2f}  {', '.join(p.name for p in seeds[f])}"
+        )
         for example in s["examples"]:
             print(f"    {example}")
     failed = any(s["other_exceptions"] or s["hangs"] or s["crashes"] for s in summary.values())

@@ -19,14 +19,33 @@ import numpy as np
 import pandas as pd
 
 from shoulder_fmu.errors import InputError
-from shoulder_fmu.formats.common import (INCH_M, POUND_FORCE_N, POUND_KG, TaskFile, checked_subject, parse_number,
-                                         read_text, task_from_rows)
+from shoulder_fmu.formats.common import (
+    INCH_M,
+    POUND_FORCE_N,
+    POUND_KG,
+    TaskFile,
+    checked_subject,
+    parse_number,
+    read_text,
+    task_from_rows,
+)
 from shoulder_fmu.posture import joint_locations_from_task
 from shoulder_fmu.subject import Subject
 
-from .segments import (JOA_NAMES, JOINT_LOCATION_NAMES, SIDE_SEGMENT_ANGLES, STATIC_NOTE, STRAIGHT_ELBOW_NOTE,
-                       TRUNK_ANGLE_NOTE, arm_vectors_from_joint_locations, posture_from_segment_angles,
-                       posture_from_vectors, segment_angles, trunk_from_3dsspp, trunk_from_joint_locations)
+from .segments import (
+    JOA_NAMES,
+    JOINT_LOCATION_NAMES,
+    SIDE_SEGMENT_ANGLES,
+    STATIC_NOTE,
+    STRAIGHT_ELBOW_NOTE,
+    TRUNK_ANGLE_NOTE,
+    arm_vectors_from_joint_locations,
+    posture_from_segment_angles,
+    posture_from_vectors,
+    segment_angles,
+    trunk_from_3dsspp,
+    trunk_from_joint_locations,
+)
 
 HEADER = "3DSSPPBATCHFILE"
 ENGLISH, METRIC = 0, 1
@@ -37,8 +56,22 @@ SEXES = {0: "male", 1: "female"}
 NEUTRAL_SIDE = dict(zip(SIDE_SEGMENT_ANGLES, (90, -90, 0, 90, -90, 90, -90, 0, 0, 90, -90, 90, -90, 90, 0)))
 NEUTRAL_JOA = np.array([NEUTRAL_SIDE[n] for n in SIDE_SEGMENT_ANGLES] * 2 + [0] * 7 + [90, 0, 0, 0, 0], dtype=float)
 # (number of numeric arguments) per command; None: free text up to '#'
-ARITY = {"COM": None, "DES": 1, "ANT": 4, "JOA": 42, "HAN": 6, "HCL": 6, "HCR": 6, "AUT": 1, "EXP": 0,
-         "FRM": None, "LOC": 117, "PPR": 6, "SUP": None, "PAU": 1}
+ARITY = {
+    "COM": None,
+    "DES": 1,
+    "ANT": 4,
+    "JOA": 42,
+    "HAN": 6,
+    "HCL": 6,
+    "HCR": 6,
+    "AUT": 1,
+    "EXP": 0,
+    "FRM": None,
+    "LOC": 117,
+    "PPR": 6,
+    "SUP": None,
+    "PAU": 1,
+}
 EXTERNAL = re.compile(r"EX[A-N]$")
 ANALYSING = ("JOA", "LOC", "PPR", "HAN", "HCL", "HCR")
 REJECTED = {"JOI": "an older joint-angle command", "JO6": "an older joint-angle command"}
@@ -89,8 +122,12 @@ def _tokens(text: str, source: str) -> list[_Token]:
 def _records(tokens: list[_Token], source: str) -> list[tuple[_Token, list[_Token]]]:
     if not tokens or tokens[0].text != HEADER or tokens[0].quoted:
         first = tokens[0] if tokens else _Token("", 1)
-        raise InputError(f"expected the first token {HEADER}, found {first.text[:40]!r}: not a 3DSSPP batch file",
-                         source=source, line=first.line, field="header")
+        raise InputError(
+            f"expected the first token {HEADER}, found {first.text[:40]!r}: not a 3DSSPP batch file",
+            source=source,
+            line=first.line,
+            field="header",
+        )
     if len(tokens) < 2 or tokens[1].text != "#":
         raise InputError(f"expected '#' after {HEADER}", source=source, line=tokens[0].line, field="header")
     records, i = [], 2
@@ -98,8 +135,12 @@ def _records(tokens: list[_Token], source: str) -> list[tuple[_Token, list[_Toke
         command = tokens[i]
         end = next((j for j in range(i + 1, len(tokens)) if tokens[j].text == "#" and not tokens[j].quoted), None)
         if end is None:
-            raise InputError(f"record {command.text[:20]!r} is not closed by '#' before the end of the file "
-                             "(truncated file?)", source=source, line=command.line, field=command.text[:20])
+            raise InputError(
+                f"record {command.text[:20]!r} is not closed by '#' before the end of the file (truncated file?)",
+                source=source,
+                line=command.line,
+                field=command.text[:20],
+            )
         records.append((command, tokens[i + 1 : end]))
         i = end + 1
     return records
@@ -108,11 +149,17 @@ def _records(tokens: list[_Token], source: str) -> list[tuple[_Token, list[_Toke
 def _numbers(command: _Token, args: list[_Token], count: int, source: str, names=None) -> np.ndarray:
     if len(args) < count:
         where = args[-1].line if args else command.line
-        raise InputError(f"{command.text} needs {count} numbers, found {len(args)}", source=source, line=where,
-                         field=command.text)
-    return np.array([parse_number(a.text, source, a.line,
-                                  f"{command.text} argument {k + 1}" + (f" ({names[k]})" if names else ""))
-                     for k, a in enumerate(args[:count])])
+        raise InputError(
+            f"{command.text} needs {count} numbers, found {len(args)}", source=source, line=where, field=command.text
+        )
+    return np.array(
+        [
+            parse_number(
+                a.text, source, a.line, f"{command.text} argument {k + 1}" + (f" ({names[k]})" if names else "")
+            )
+            for k, a in enumerate(args[:count])
+        ]
+    )
 
 
 def _choice(command: _Token, value: float, allowed: dict, what: str, source: str) -> int:
@@ -131,16 +178,25 @@ def _select_frame(command: _Token, args: list[_Token], frames: list, current: in
     relative = words[:1] in (["+"], ["-"])
     number_token = args[1] if relative and len(args) > 1 else (args[0] if args and not relative else None)
     if number_token is None:
-        raise InputError("FRM needs FIRST, LAST, a frame number n, '+ n' or '- n'", source=source,
-                         line=command.line, field="FRM")
+        raise InputError(
+            "FRM needs FIRST, LAST, a frame number n, '+ n' or '- n'", source=source, line=command.line, field="FRM"
+        )
     n = parse_number(number_token.text, source, number_token.line, "FRM frame")
     if n != int(n):
-        raise InputError(f"frame {number_token.text!r} is not a whole number", source=source,
-                         line=number_token.line, field="FRM frame")
+        raise InputError(
+            f"frame {number_token.text!r} is not a whole number",
+            source=source,
+            line=number_token.line,
+            field="FRM frame",
+        )
     target = current + n if words[0] == "+" else current - n if words[0] == "-" else n - 1
     if not 0 <= target < MAX_FRAMES:
-        raise InputError(f"FRM selects frame {target + 1:.15g}: frames are numbered from 1 to at most {MAX_FRAMES}",
-                         source=source, line=command.line, field="FRM")
+        raise InputError(
+            f"FRM selects frame {target + 1:.15g}: frames are numbered from 1 to at most {MAX_FRAMES}",
+            source=source,
+            line=command.line,
+            field="FRM",
+        )
     target = int(target)
     frames.extend([frames[-1]] * (target + 1 - len(frames)))  # a new frame starts as a copy of the last one
     return target
@@ -159,25 +215,48 @@ def read_batch(path: str | pathlib.Path, side: str = "right") -> TaskFile:
         name = command.text
         if command.quoted or (name not in ARITY and not EXTERNAL.match(name)):
             if name in REJECTED:
-                raise InputError(f"{name} is {REJECTED[name]} that 3DSSPP 7 no longer reads: give the posture as a "
-                                 "JOA record of 42 segment angles", source=source, line=command.line, field=name)
+                raise InputError(
+                    f"{name} is {REJECTED[name]} that 3DSSPP 7 no longer reads: give the posture as a "
+                    "JOA record of 42 segment angles",
+                    source=source,
+                    line=command.line,
+                    field=name,
+                )
             hint = f" (commands are upper case: {name.upper()}?)" if name.upper() in ARITY else ""
-            raise InputError(f"unknown command {name[:20]!r}{hint}: expected one of {', '.join(ARITY)}, EXA-EXN",
-                             source=source, line=command.line, field=name[:20])
+            raise InputError(
+                f"unknown command {name[:20]!r}{hint}: expected one of {', '.join(ARITY)}, EXA-EXN",
+                source=source,
+                line=command.line,
+                field=name[:20],
+            )
         ant = len(subjects) - 1
         frame = _changed(frames, current, ant) if name in ANALYSING else frames[current]
         if name == "DES":
-            units = _choice(command, _numbers(command, args, 1, source, ["units"])[0],
-                            {ENGLISH: "English", METRIC: "metric"}, "units", source)
+            units = _choice(
+                command,
+                _numbers(command, args, 1, source, ["units"])[0],
+                {ENGLISH: "English", METRIC: "metric"},
+                "units",
+                source,
+            )
             length, force = (INCH_M, POUND_FORCE_N) if units == ENGLISH else (0.01, 1.0)
             moment = POUND_FORCE_N * INCH_M if units == ENGLISH else 1.0
         elif name == "ANT":
             sex, pct, height, weight = _numbers(command, args, 4, source, ["sex", "percentile", "height", "weight"])
             sex = SEXES[_choice(command, sex, SEXES, "sex", source)]
-            pct = _choice(command, pct, {**{k: f"{v}th" for k, v in PERCENTILE_CODES.items()}, 3: "data entry"},
-                          "percentile", source)
+            pct = _choice(
+                command,
+                pct,
+                {**{k: f"{v}th" for k, v in PERCENTILE_CODES.items()}, 3: "data entry"},
+                "percentile",
+                source,
+            )
             if pct == 3:
-                subject = Subject(float(height * length), float(weight * (POUND_KG if units == ENGLISH or units is None else 1.0)), sex)
+                subject = Subject(
+                    float(height * length),
+                    float(weight * (POUND_KG if units == ENGLISH or units is None else 1.0)),
+                    sex,
+                )
             else:
                 subject = Subject.percentile(PERCENTILE_CODES[pct] + sex[0].upper())
             subjects.append((checked_subject(subject, source, command.line, "ANT"), command.line))
@@ -188,8 +267,13 @@ def read_batch(path: str | pathlib.Path, side: str = "right") -> TaskFile:
         elif name == "PPR":
             frame.posture = ("PPR", _numbers(command, args, 6, source).reshape(2, 3) * length, command.line)
         elif name == "HAN":
-            values = _numbers(command, args, 6, source, ["left magnitude", "left V", "left H", "right magnitude",
-                                                         "right V", "right H"])
+            values = _numbers(
+                command,
+                args,
+                6,
+                source,
+                ["left magnitude", "left V", "left H", "right magnitude", "right V", "right H"],
+            )
             for k, s in enumerate(("left", "right")):
                 magnitude, v, h = values[3 * k : 3 * k + 3]
                 v, h = np.radians(v), np.radians(h)
@@ -207,8 +291,10 @@ def read_batch(path: str | pathlib.Path, side: str = "right") -> TaskFile:
         elif EXTERNAL.match(name):
             values = _numbers(command, args, 6, source, ["Fx", "Fy", "Fz", "Mx", "My", "Mz"])
             if np.any(values):
-                notes.append(f"{name} (line {command.line}): the external load on a joint other than the hand is "
-                             "not part of the shoulder model's input and is ignored")
+                notes.append(
+                    f"{name} (line {command.line}): the external load on a joint other than the hand is "
+                    "not part of the shoulder model's input and is ignored"
+                )
         elif name == "SUP":
             notes.append(f"SUP (line {command.line}): support and seating do not change the arm's loads; ignored")
         if name == "EXP" or (auto and name in ANALYSING):
@@ -230,8 +316,11 @@ def read_batch(path: str | pathlib.Path, side: str = "right") -> TaskFile:
                 raise InputError(str(exc), source=source, line=line, field=kind) from None
         row, was_straight = postures[key]
         straight += was_straight
-        row = {**row, **{f"hand_force_{a}_N": frame.force[side][k] for k, a in enumerate("xyz")},
-               **{f"hand_moment_{a}_Nm": frame.moment[side][k] for k, a in enumerate("xyz")}}
+        row = {
+            **row,
+            **{f"hand_force_{a}_N": frame.force[side][k] for k, a in enumerate("xyz")},
+            **{f"hand_moment_{a}_Nm": frame.moment[side][k] for k, a in enumerate("xyz")},
+        }
         rows.append(row)
     if straight:
         notes.append(f"{STRAIGHT_ELBOW_NOTE} ({straight} of {len(rows)} frames)")
@@ -253,8 +342,10 @@ def read_batch(path: str | pathlib.Path, side: str = "right") -> TaskFile:
         part["time_s"] = np.arange(len(part), dtype=float)
         tasks.append(TaskFile(part, subject, notes, name=f"ANT line {line}" if line else "before the first ANT"))
     who = ", ".join(f"{t.name}: {len(t.task)} rows ({t.subject.label if t.subject else '50M'})" for t in tasks)
-    notes = notes + [f"{len(tasks)} tasks, one per anthropometry ({who}): `shoulder-fmu batch` analyses each "
-                     "with the subject its rows were exported under; a task table written from the file has all rows"]
+    notes = notes + [
+        f"{len(tasks)} tasks, one per anthropometry ({who}): `shoulder-fmu batch` analyses each "
+        "with the subject its rows were exported under; a task table written from the file has all rows"
+    ]
     return TaskFile(task, None, notes, tasks=tasks)
 
 
@@ -265,8 +356,9 @@ def _frame_posture(kind: str, values: np.ndarray, side: str, subject) -> tuple[d
         return posture_from_segment_angles(angles, trunk_from_3dsspp(*values[37:42]), side)
     if kind == "LOC":
         points = dict(zip(JOINT_LOCATION_NAMES, values))
-        return posture_from_vectors(*arm_vectors_from_joint_locations(points, side), 0.0,
-                                    trunk_from_joint_locations(points), side)
+        return posture_from_vectors(
+            *arm_vectors_from_joint_locations(points, side), 0.0, trunk_from_joint_locations(points), side
+        )
     from shoulder_fmu.posture import reach_posture  # PPR: the model's own posture prediction for the hand point
 
     if subject is None:
@@ -276,8 +368,13 @@ def _frame_posture(kind: str, values: np.ndarray, side: str, subject) -> tuple[d
     return {k: v for k, v in row.items() if k.endswith("_deg")}, False
 
 
-def write_batch(task: pd.DataFrame, path: str | pathlib.Path, subject: Subject, units: str = "metric",
-                title: str = "shoulder-fmu task") -> None:
+def write_batch(
+    task: pd.DataFrame,
+    path: str | pathlib.Path,
+    subject: Subject,
+    units: str = "metric",
+    title: str = "shoulder-fmu task",
+) -> None:
     """Write a task as a 3DSSPP batch file: DES, ANT, then per frame JOA (the analysed arm from the model's
     forward kinematics, the other arm hanging), the hand load as HCR/HCL, and EXP."""
     from shoulder_fmu.task import task_side, validate_task
@@ -291,27 +388,35 @@ def write_batch(task: pd.DataFrame, path: str | pathlib.Path, subject: Subject, 
     joints = joint_locations_from_task(task, subject, side)
     code = next((c for c, label in PERCENTILE_CODES.items() if subject.name == label + subject.sex[0].upper()), 3)
     mass = subject.mass_kg / (1.0 if units == "metric" else POUND_KG)
-    lines = [f"{HEADER} #",
-             f'DES {METRIC if units == "metric" else ENGLISH} "{title}" "shoulder-fmu" "" "" #',
-             f"ANT {0 if subject.sex == 'male' else 1} {code} {subject.stature_m / length:.4f} {mass:.4f} #",
-             "AUT 0 #"]
+    lines = [
+        f"{HEADER} #",
+        f'DES {METRIC if units == "metric" else ENGLISH} "{title}" "shoulder-fmu" "" "" #',
+        f"ANT {0 if subject.sex == 'male' else 1} {code} {subject.stature_m / length:.4f} {mass:.4f} #",
+        "AUT 0 #",
+    ]
     offset = 0 if side == "left" else 15
     for i in range(len(task)):
         joa = NEUTRAL_JOA.copy()
-        vectors = (joints["elbow"][i] - joints["gh"][i], joints["wrist"][i] - joints["elbow"][i],
-                   joints["grip"][i] - joints["wrist"][i])
+        vectors = (
+            joints["elbow"][i] - joints["gh"][i],
+            joints["wrist"][i] - joints["elbow"][i],
+            joints["grip"][i] - joints["wrist"][i],
+        )
         (joa[offset + 5], joa[offset + 6]), (joa[offset + 3], joa[offset + 4]), (joa[offset], joa[offset + 1]) = (
-            segment_angles(v, side) for v in vectors)
+            segment_angles(v, side) for v in vectors
+        )
         joa[offset + 2] = task.forearm_pronation_deg[i]
         joa[37:40] = 90.0 - task.trunk_flexion_deg[i], task.trunk_axial_rotation_deg[i], task.trunk_lateral_bend_deg[i]
         f = task.loc[i, [f"hand_force_{a}_N" for a in "xyz"]].to_numpy(float) / force
         m = task.loc[i, [f"hand_moment_{a}_Nm" for a in "xyz"]].to_numpy(float) / moment
-        lines += [f"COM frame {i + 1}, time {task.time_s[i]:g} s #",
-                  "JOA " + " ".join(f"{a:.3f}" for a in joa[:15]),
-                  "    " + " ".join(f"{a:.3f}" for a in joa[15:30]),
-                  "    " + " ".join(f"{a:.3f}" for a in joa[30:]) + " #",
-                  f"{'HCL' if side == 'left' else 'HCR'} " + " ".join(f"{v:.4f}" for v in (*f, *m)) + " #",
-                  "EXP #"]
+        lines += [
+            f"COM frame {i + 1}, time {task.time_s[i]:g} s #",
+            "JOA " + " ".join(f"{a:.3f}" for a in joa[:15]),
+            "    " + " ".join(f"{a:.3f}" for a in joa[15:30]),
+            "    " + " ".join(f"{a:.3f}" for a in joa[30:]) + " #",
+            f"{'HCL' if side == 'left' else 'HCR'} " + " ".join(f"{v:.4f}" for v in (*f, *m)) + " #",
+            "EXP #",
+        ]
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")

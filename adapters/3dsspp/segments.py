@@ -16,31 +16,60 @@ the forearm pronation (0 = mid-position, pronation positive).
 from __future__ import annotations
 
 import numpy as np
-import pandas as pd
 
 from shoulder_fmu.errors import InputError
-
-from shoulder_fmu.kinematics import (humerothoracic_from_vectors, posture_frames, thorax_matrix,
-                                     wrist_from_hand_vector)
+from shoulder_fmu.kinematics import humerothoracic_from_vectors, posture_frames, thorax_matrix, wrist_from_hand_vector
 
 #: JOA argument names in file order (SPEC 6.1): 15 per side, left first, then neck, trunk, pelvis.
-SIDE_SEGMENT_ANGLES = ("hand H", "hand V", "hand rotation", "forearm H", "forearm V", "upper arm H", "upper arm V",
-                       "clavicle H", "clavicle V", "upper leg H", "upper leg V", "lower leg H", "lower leg V",
-                       "foot H", "foot V")
-JOA_NAMES = tuple(f"left {n}" for n in SIDE_SEGMENT_ANGLES) + tuple(f"right {n}" for n in SIDE_SEGMENT_ANGLES) + (
-    "head flexion", "upper neck flexion", "upper neck rotation", "upper neck lateral bend", "lower neck flexion",
-    "lower neck rotation", "lower neck lateral bend", "trunk flexion", "trunk axial rotation", "trunk lateral bend",
-    "pelvis axial rotation", "pelvis lateral tilt")
+SIDE_SEGMENT_ANGLES = (
+    "hand H",
+    "hand V",
+    "hand rotation",
+    "forearm H",
+    "forearm V",
+    "upper arm H",
+    "upper arm V",
+    "clavicle H",
+    "clavicle V",
+    "upper leg H",
+    "upper leg V",
+    "lower leg H",
+    "lower leg V",
+    "foot H",
+    "foot V",
+)
+JOA_NAMES = (
+    tuple(f"left {n}" for n in SIDE_SEGMENT_ANGLES)
+    + tuple(f"right {n}" for n in SIDE_SEGMENT_ANGLES)
+    + (
+        "head flexion",
+        "upper neck flexion",
+        "upper neck rotation",
+        "upper neck lateral bend",
+        "lower neck flexion",
+        "lower neck rotation",
+        "lower neck lateral bend",
+        "trunk flexion",
+        "trunk axial rotation",
+        "trunk lateral bend",
+        "pelvis axial rotation",
+        "pelvis lateral tilt",
+    )
+)
 STATIC_NOTE = "3DSSPP frames are static postures, 1 s apart in time_s: analyse them with --static"
 #: How the thorax follows from a trunk angle alone (SPEC 6.2): 3DSSPP's own body-relative angles take the thorax
 #: along the torso line L5/S1 -> C7/T1, which its pelvis and lumbar model place; the input trunk angle is the
 #: hip centre -> C7/T1 line's, and in a real export the torso line was 6.1 deg more flexed (48.1 against 42.0 deg).
-TRUNK_ANGLE_NOTE = ("the thorax is taken along the trunk angle (flexion = 90 - trunk): 3DSSPP's own shoulder angles "
-                    "use its torso line L5/S1 -> C7/T1, which its pelvis model places and which was 6.1 deg more "
-                    "flexed at a trunk angle of 48 in a real export; with joint locations (an export's jnt loc, a "
-                    "LOC record) the torso line is used")
-STRAIGHT_ELBOW_NOTE = ("the elbow is straight in some frames, so the humeral axial rotation is not defined by the "
-                       "segment angles: it is set to 0 there")
+TRUNK_ANGLE_NOTE = (
+    "the thorax is taken along the trunk angle (flexion = 90 - trunk): 3DSSPP's own shoulder angles "
+    "use its torso line L5/S1 -> C7/T1, which its pelvis model places and which was 6.1 deg more "
+    "flexed at a trunk angle of 48 in a real export; with joint locations (an export's jnt loc, a "
+    "LOC record) the torso line is used"
+)
+STRAIGHT_ELBOW_NOTE = (
+    "the elbow is straight in some frames, so the humeral axial rotation is not defined by the "
+    "segment angles: it is set to 0 there"
+)
 
 
 def _mirror(side: str) -> np.ndarray:
@@ -65,30 +94,42 @@ def segment_angles(vector, side: str = "right") -> tuple[float, float]:
 
 def trunk_from_3dsspp(flexion, axial_rotation, lateral_bend, pelvis_rotation=0.0, pelvis_tilt=0.0) -> dict:
     """Task trunk columns (degrees) from 3DSSPP's trunk and pelvis angles (module docstring)."""
-    return {"trunk_flexion_deg": 90.0 - flexion, "trunk_axial_rotation_deg": axial_rotation + pelvis_rotation,
-            "trunk_lateral_bend_deg": lateral_bend + pelvis_tilt}
+    return {
+        "trunk_flexion_deg": 90.0 - flexion,
+        "trunk_axial_rotation_deg": axial_rotation + pelvis_rotation,
+        "trunk_lateral_bend_deg": lateral_bend + pelvis_tilt,
+    }
 
 
-def posture_from_vectors(upper_arm, forearm, hand, hand_rotation_deg: float, trunk: dict, side: str) -> tuple[dict, bool]:
+def posture_from_vectors(
+    upper_arm, forearm, hand, hand_rotation_deg: float, trunk: dict, side: str
+) -> tuple[dict, bool]:
     """Task posture columns (degrees) from the global segment vectors of one arm, the 3DSSPP hand rotation and
     the task's trunk columns. Returns (columns, elbow_was_straight)."""
-    flexion, bend, axial = (np.radians(trunk[k]) for k in ("trunk_flexion_deg", "trunk_lateral_bend_deg",
-                                                            "trunk_axial_rotation_deg"))
+    flexion, bend, axial = (
+        np.radians(trunk[k]) for k in ("trunk_flexion_deg", "trunk_lateral_bend_deg", "trunk_axial_rotation_deg")
+    )
     # the model computes a left arm as the mirrored right arm, with mirrored trunk bend and rotation
     m = _mirror(side)
     if side == "left":
         bend, axial = -bend, -axial
     thorax = thorax_matrix(flexion, bend, axial)
-    plane, elevation, rotation, elbow = humerothoracic_from_vectors(np.asarray(upper_arm) * m, np.asarray(forearm) * m,
-                                                                    thorax)
+    plane, elevation, rotation, elbow = humerothoracic_from_vectors(
+        np.asarray(upper_arm) * m, np.asarray(forearm) * m, thorax
+    )
     pronation = np.radians(hand_rotation_deg)
     frames = posture_frames((flexion, bend, axial), (plane, elevation, rotation), elbow, pronation)
     wrist_flexion, deviation = wrist_from_hand_vector(frames["forearm"], np.asarray(hand) * m)
     columns = dict(trunk)
-    columns.update(shoulder_plane_of_elevation_deg=np.degrees(plane), shoulder_elevation_deg=np.degrees(elevation),
-                   shoulder_axial_rotation_deg=np.degrees(rotation), elbow_flexion_deg=np.degrees(elbow),
-                   forearm_pronation_deg=hand_rotation_deg, wrist_flexion_deg=np.degrees(wrist_flexion),
-                   wrist_deviation_deg=np.degrees(deviation))
+    columns.update(
+        shoulder_plane_of_elevation_deg=np.degrees(plane),
+        shoulder_elevation_deg=np.degrees(elevation),
+        shoulder_axial_rotation_deg=np.degrees(rotation),
+        elbow_flexion_deg=np.degrees(elbow),
+        forearm_pronation_deg=hand_rotation_deg,
+        wrist_flexion_deg=np.degrees(wrist_flexion),
+        wrist_deviation_deg=np.degrees(deviation),
+    )
     return columns, bool(elbow <= np.radians(1.0))
 
 
@@ -100,11 +141,35 @@ def posture_from_segment_angles(angles: dict, trunk: dict, side: str) -> tuple[d
 
 #: The joint locations of an export's `jnt loc` section, in order (SPEC 6.2); our batch reader takes a LOC
 #: record's first 32 landmarks in the same order (the SPEC gives LOC's count, 39, not its order: an assumption).
-SIDE_JOINTS = ("hand", "wrist", "elbow", "shoulder", "hip", "IT", "knee", "ankle", "heel", "foot centre",
-               "ball of foot")
-JOINT_LOCATION_NAMES = tuple(f"right {j}" for j in SIDE_JOINTS) + tuple(f"left {j}" for j in SIDE_JOINTS) + (
-    "tragion", "nasion", "C3/C4", "C7/T1", "SC joint", "L5/S1", "hip centre", "IT centre", "ankle centre",
-    "ball-of-foot centre")
+SIDE_JOINTS = (
+    "hand",
+    "wrist",
+    "elbow",
+    "shoulder",
+    "hip",
+    "IT",
+    "knee",
+    "ankle",
+    "heel",
+    "foot centre",
+    "ball of foot",
+)
+JOINT_LOCATION_NAMES = (
+    tuple(f"right {j}" for j in SIDE_JOINTS)
+    + tuple(f"left {j}" for j in SIDE_JOINTS)
+    + (
+        "tragion",
+        "nasion",
+        "C3/C4",
+        "C7/T1",
+        "SC joint",
+        "L5/S1",
+        "hip centre",
+        "IT centre",
+        "ankle centre",
+        "ball-of-foot centre",
+    )
+)
 
 
 def _direction(points: dict, start: str, end: str, across: tuple[np.ndarray, str] | None = None) -> np.ndarray:
@@ -128,8 +193,11 @@ def trunk_from_joint_locations(points: dict) -> dict:
     y = _direction(points, "L5/S1", "C7/T1")
     z = _direction(points, "left shoulder", "right shoulder", across=(y, "torso line L5/S1 -> C7/T1"))
     flexion, bend, axial = trunk_angles_from_matrix(np.column_stack([np.cross(y, z), y, z]))
-    return {"trunk_flexion_deg": np.degrees(flexion), "trunk_lateral_bend_deg": np.degrees(bend),
-            "trunk_axial_rotation_deg": np.degrees(axial)}
+    return {
+        "trunk_flexion_deg": np.degrees(flexion),
+        "trunk_lateral_bend_deg": np.degrees(bend),
+        "trunk_axial_rotation_deg": np.degrees(axial),
+    }
 
 
 def arm_vectors_from_joint_locations(points: dict, side: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -27,10 +27,16 @@ from scipy.spatial.transform import Rotation
 
 from shoulder_fmu.errors import InputError
 from shoulder_fmu.formats.common import TaskFile, parse_number, read_text, task_from_rows
-from shoulder_fmu.kinematics import (humerothoracic_from_vectors, matrix_to_angles, posture_frames,
-                                     pronation_from_frames, trunk_angles_from_matrix, wrist_from_frames,
-                                     wrist_from_hand_vector)
 from shoulder_fmu.formats.mapping import AXES, POSTURE_COLUMNS, Mapping, load_mapping, world_axes
+from shoulder_fmu.kinematics import (
+    humerothoracic_from_vectors,
+    matrix_to_angles,
+    posture_frames,
+    pronation_from_frames,
+    trunk_angles_from_matrix,
+    wrist_from_frames,
+    wrist_from_hand_vector,
+)
 
 ROTATIONS = ("Xrotation", "Yrotation", "Zrotation")
 POSITIONS = ("Xposition", "Yposition", "Zposition")
@@ -40,8 +46,8 @@ MIRROR = np.diag([-1.0, 1.0, 1.0])
 @dataclasses.dataclass
 class Joint:
     name: str
-    parent: int           # index, -1 for the root
-    offset: np.ndarray    # (3,) in the file's units
+    parent: int  # index, -1 for the root
+    offset: np.ndarray  # (3,) in the file's units
     channels: list[str]
     end_site: np.ndarray | None = None  # (3,) its End Site's offset, if it has one
 
@@ -63,14 +69,23 @@ SPINE = tuple(f"Spine{k}" for k in range(9, 0, -1)) + ("Spine",)  # the highest 
 FAMILIES = (
     Family("Xsens MVN", ("T8", "{S}UpperArm"), ("T8",), ("{S}UpperArm", "{S}ForeArm", "{S}Hand")),
     Family("Rokoko", ("{S}Thigh", "{S}Shin"), SPINE, ("{S}Arm", "{S}ForeArm", "{S}Hand")),
-    Family("CMU / mocap bank (Chest, Collar, Shoulder, Elbow, Wrist)", ("{S}Elbow", "{S}Wrist"),
-           ("Chest4", "Chest3", "Chest2", "Chest"), ("{S}Shoulder", "{S}Elbow", "{S}Wrist")),
-    Family("CMU (LowerBack, Spine, Spine1)", ("LowerBack", "{S}ForeArm"), ("Spine1", "Spine"),
-           ("{S}Arm", "{S}ForeArm", "{S}Hand")),
+    Family(
+        "CMU / mocap bank (Chest, Collar, Shoulder, Elbow, Wrist)",
+        ("{S}Elbow", "{S}Wrist"),
+        ("Chest4", "Chest3", "Chest2", "Chest"),
+        ("{S}Shoulder", "{S}Elbow", "{S}Wrist"),
+    ),
+    Family(
+        "CMU (LowerBack, Spine, Spine1)",
+        ("LowerBack", "{S}ForeArm"),
+        ("Spine1", "Spine"),
+        ("{S}Arm", "{S}ForeArm", "{S}Hand"),
+    ),
     Family("HumanIK / MotionBuilder / Mixamo", ("Spine", "{S}ForeArm"), SPINE, ("{S}Arm", "{S}ForeArm", "{S}Hand")),
     Family("Biovision (UpArm, LowArm)", ("{S}UpArm", "{S}LowArm"), ("Chest",), ("{S}UpArm", "{S}LowArm", "{S}Hand")),
-    Family("shoulder-fmu (Chest, Arm, ForeArm)", ("Chest", "{S}ForeArm"), ("Chest",),
-           ("{S}Arm", "{S}ForeArm", "{S}Hand")),
+    Family(
+        "shoulder-fmu (Chest, Arm, ForeArm)", ("Chest", "{S}ForeArm"), ("Chest",), ("{S}Arm", "{S}ForeArm", "{S}Hand")
+    ),
 )
 ARM_SEGMENTS = ("upper_arm", "forearm", "hand")
 
@@ -113,8 +128,11 @@ def read_bvh(path: str | pathlib.Path) -> Motion:
     def take(expected: str | None = None) -> tuple[str, int]:
         nonlocal pos
         if pos >= len(tokens):
-            raise InputError(f"the file ends where {expected or 'more'} was expected (truncated?)", source=source,
-                             line=tokens[-1][1] if tokens else 1)
+            raise InputError(
+                f"the file ends where {expected or 'more'} was expected (truncated?)",
+                source=source,
+                line=tokens[-1][1] if tokens else 1,
+            )
         tok, line = tokens[pos]
         pos += 1
         if expected is not None and tok != expected:
@@ -127,7 +145,9 @@ def read_bvh(path: str | pathlib.Path) -> Motion:
 
     first, line = take()
     if first != "HIERARCHY":
-        raise InputError(f"the first word is {first[:30]!r}: expected HIERARCHY (not a BVH file)", source=source, line=line)
+        raise InputError(
+            f"the first word is {first[:30]!r}: expected HIERARCHY (not a BVH file)", source=source, line=line
+        )
     joints: list[Joint] = []
     stack: list[int] = []
     tok, line = take()
@@ -142,12 +162,18 @@ def read_bvh(path: str | pathlib.Path) -> Motion:
             take("CHANNELS")
             count = number(f"{name} CHANNELS")
             if count != int(count) or not 0 <= count <= 6:
-                raise InputError(f"{count:g} channels: expected 0 to 6", source=source, line=line, field=f"{name} CHANNELS")
+                raise InputError(
+                    f"{count:g} channels: expected 0 to 6", source=source, line=line, field=f"{name} CHANNELS"
+                )
             channels = [take()[0] for _ in range(int(count))]
             bad = [c for c in channels if c not in ROTATIONS + POSITIONS]
             if bad:
-                raise InputError(f"unknown channel {bad[0][:20]!r}: expected X/Y/Z rotation or position", source=source,
-                                 line=line, field=f"{name} CHANNELS")
+                raise InputError(
+                    f"unknown channel {bad[0][:20]!r}: expected X/Y/Z rotation or position",
+                    source=source,
+                    line=line,
+                    field=f"{name} CHANNELS",
+                )
             if len(set(channels)) != len(channels):
                 raise InputError("a channel is listed twice", source=source, line=line, field=f"{name} CHANNELS")
             joints.append(Joint(name, stack[-1] if stack else -1, offset, channels))
@@ -176,24 +202,34 @@ def read_bvh(path: str | pathlib.Path) -> Motion:
     take("Time:")
     frame_time = number("Frame Time")
     if frames != int(frames) or frames < 1 or frame_time <= 0:
-        raise InputError(f"Frames {frames:g} and Frame Time {frame_time:g}: expected a positive count and interval",
-                         source=source, field="MOTION")
+        raise InputError(
+            f"Frames {frames:g} and Frame Time {frame_time:g}: expected a positive count and interval",
+            source=source,
+            field="MOTION",
+        )
     width = sum(len(j.channels) for j in joints)
     rest = tokens[pos:]
     if len(rest) != int(frames) * width:
-        raise InputError(f"{len(rest)} motion values for {int(frames)} frames of {width} channels: expected "
-                         f"{int(frames) * width} (truncated or wrong counts?)", source=source,
-                         line=rest[-1][1] if rest else tokens[-1][1], field="MOTION")
+        raise InputError(
+            f"{len(rest)} motion values for {int(frames)} frames of {width} channels: expected "
+            f"{int(frames) * width} (truncated or wrong counts?)",
+            source=source,
+            line=rest[-1][1] if rest else tokens[-1][1],
+            field="MOTION",
+        )
     values = np.array([parse_number(t, source, n, "MOTION value") for t, n in rest]).reshape(int(frames), width)
     return Motion(joints, frame_time, values, source)
 
 
 def _rest_frames(rest: dict) -> dict:
     r = {k: np.radians(v) for k, v in rest.items()}
-    return posture_frames((r["trunk_flexion_deg"], r["trunk_lateral_bend_deg"], r["trunk_axial_rotation_deg"]),
-                          (r["shoulder_plane_of_elevation_deg"], r["shoulder_elevation_deg"],
-                           r["shoulder_axial_rotation_deg"]), r["elbow_flexion_deg"], r["forearm_pronation_deg"],
-                          (r["wrist_flexion_deg"], r["wrist_deviation_deg"]))
+    return posture_frames(
+        (r["trunk_flexion_deg"], r["trunk_lateral_bend_deg"], r["trunk_axial_rotation_deg"]),
+        (r["shoulder_plane_of_elevation_deg"], r["shoulder_elevation_deg"], r["shoulder_axial_rotation_deg"]),
+        r["elbow_flexion_deg"],
+        r["forearm_pronation_deg"],
+        (r["wrist_flexion_deg"], r["wrist_deviation_deg"]),
+    )
 
 
 def plain_names(names: list[str]) -> tuple[list[str], str]:
@@ -203,15 +239,21 @@ def plain_names(names: list[str]) -> tuple[list[str], str]:
     spaces = {n.rsplit(":", 1)[0] + ":" for n in names if ":" in n}
     common = os.path.commonprefix(bare) if len(bare) > 1 else ""
     cut = common[: common.rfind("_") + 1]
-    return [n[len(cut):] for n in bare], ", ".join(sorted(spaces)) + cut
+    return [n[len(cut) :] for n in bare], ", ".join(sorted(spaces)) + cut
 
 
 def skeleton_family(names: list[str]) -> Family | None:
     """The first family whose signature joints the skeleton has, of one side at least (names without prefix, any
     case)."""
     have = {n.lower() for n in names}
-    return next((f for f in FAMILIES if any(all(n.format(S=S).lower() in have for n in f.signature)
-                                            for S in ("Right", "Left"))), None)
+    return next(
+        (
+            f
+            for f in FAMILIES
+            if any(all(n.format(S=S).lower() in have for n in f.signature) for S in ("Right", "Left"))
+        ),
+        None,
+    )
 
 
 def _segment_joints(motion: Motion, mapping: Mapping, side: str) -> tuple[dict[str, int], str]:
@@ -230,19 +272,27 @@ def _segment_joints(motion: Motion, mapping: Mapping, side: str) -> tuple[dict[s
         if match is None:
             match = next((lower[n.lower()] for n in given if n.lower() in lower), None)
         if match is None and not given and family is not None:
-            names = family.thorax if segment == "thorax" else [family.arm[("humerus", "forearm", "hand").index(segment)]
-                                                              .format(S=S)]
+            names = (
+                family.thorax
+                if segment == "thorax"
+                else [family.arm[("humerus", "forearm", "hand").index(segment)].format(S=S)]
+            )
             match = next((lower[n.lower()] for n in names if n.lower() in lower), None)
         if match is None:
             wanted = given or (list(family.thorax) if segment == "thorax" else []) if family else given
             who = f"the skeleton looks like {family.name}" if family else "no known skeleton family matches"
-            raise InputError(f"no joint for the {key.replace('_', ' ')} ({who}; "
-                             f"{'looked for ' + ', '.join(wanted) + '; ' if wanted else ''}the file has "
-                             f"{', '.join(j.name for j in motion.joints)}): name it in the [bvh] section of a "
-                             "--mapping file", source=motion.source, field=f"bvh.{key}")
+            raise InputError(
+                f"no joint for the {key.replace('_', ' ')} ({who}; "
+                f"{'looked for ' + ', '.join(wanted) + '; ' if wanted else ''}the file has "
+                f"{', '.join(j.name for j in motion.joints)}): name it in the [bvh] section of a "
+                "--mapping file",
+                source=motion.source,
+                field=f"bvh.{key}",
+            )
         found[segment] = match
     how = (f"skeleton family {family.name}" if family else "the mapping's joints") + (
-        f", prefix {prefix!r} taken off" if prefix else "")
+        f", prefix {prefix!r} taken off" if prefix else ""
+    )
     note = f"BVH {how}: " + ", ".join(f"{seg} {motion.joints[k].name}" for seg, k in found.items())
     return found, note
 
@@ -305,9 +355,12 @@ def rest_frames_from_offsets(motion: Motion, joints: dict, axes: np.ndarray, sid
     child = next((k for k, j in enumerate(motion.joints) if j.parent == joints["hand"]), None)
     hand = rest[child] - rest[joints["hand"]] if child is not None else motion.joints[joints["hand"]].end_site
     if not (np.linalg.norm(upper) > 0 and np.linalg.norm(fore) > 0):
-        raise InputError("the rest pose's upper arm or forearm has no length (joint OFFSETs of 0): the rest posture "
-                         "cannot be read; give it in [bvh.rest_posture] of a --mapping file", source=motion.source,
-                         field="OFFSET")
+        raise InputError(
+            "the rest pose's upper arm or forearm has no length (joint OFFSETs of 0): the rest posture "
+            "cannot be read; give it in [bvh.rest_posture] of a --mapping file",
+            source=motion.source,
+            field="OFFSET",
+        )
     upright = _rest_frames(dict.fromkeys(POSTURE_COLUMNS, 0.0))  # the hanging arm's frames
     thorax = upright["thorax"]
     plane, elevation, axial, elbow = humerothoracic_from_vectors(upper, fore, thorax)
@@ -316,15 +369,21 @@ def rest_frames_from_offsets(motion: Motion, joints: dict, axes: np.ndarray, sid
         humerus = _swing(-thorax[:, 1], upper) @ upright["humerus"]
         plane, elevation, axial = matrix_to_angles("yxy", thorax.T @ humerus)
     posture = dict.fromkeys(POSTURE_COLUMNS, 0.0)
-    posture.update(shoulder_plane_of_elevation_deg=np.degrees(plane), shoulder_elevation_deg=np.degrees(elevation),
-                   shoulder_axial_rotation_deg=np.degrees(axial), elbow_flexion_deg=np.degrees(elbow))
+    posture.update(
+        shoulder_plane_of_elevation_deg=np.degrees(plane),
+        shoulder_elevation_deg=np.degrees(elevation),
+        shoulder_axial_rotation_deg=np.degrees(axial),
+        elbow_flexion_deg=np.degrees(elbow),
+    )
     if hand is not None and np.linalg.norm(hand) > 0:
         flexion, deviation = wrist_from_hand_vector(_rest_frames(posture)["forearm"], to_model(hand))
         posture.update(wrist_flexion_deg=np.degrees(flexion), wrist_deviation_deg=np.degrees(deviation))
-    note = (f"rest pose from the OFFSETs: upper arm at {posture['shoulder_elevation_deg']:.1f} deg elevation in the "
-            f"plane {posture['shoulder_plane_of_elevation_deg']:.1f} deg, humeral axial rotation "
-            f"{posture['shoulder_axial_rotation_deg']:.1f} deg, elbow {posture['elbow_flexion_deg']:.1f} deg, wrist "
-            f"{posture['wrist_flexion_deg']:.1f} deg flexed; forearm pronation taken as 0")
+    note = (
+        f"rest pose from the OFFSETs: upper arm at {posture['shoulder_elevation_deg']:.1f} deg elevation in the "
+        f"plane {posture['shoulder_plane_of_elevation_deg']:.1f} deg, humeral axial rotation "
+        f"{posture['shoulder_axial_rotation_deg']:.1f} deg, elbow {posture['elbow_flexion_deg']:.1f} deg, wrist "
+        f"{posture['wrist_flexion_deg']:.1f} deg flexed; forearm pronation taken as 0"
+    )
     return _rest_frames(posture), note
 
 
@@ -356,11 +415,35 @@ def bvh_to_task(motion: Motion, mapping: Mapping | None = None, side: str = "rig
         forearm_in_humerus = -(H.T @ F)[:, 1]
         elbow = np.arctan2(forearm_in_humerus[0], -forearm_in_humerus[1])
         wrist = wrist_from_frames(F, Hd)
-        row = dict(zip(("trunk_flexion_deg", "trunk_lateral_bend_deg", "trunk_axial_rotation_deg",
-                        "shoulder_plane_of_elevation_deg", "shoulder_elevation_deg", "shoulder_axial_rotation_deg",
-                        "elbow_flexion_deg", "forearm_pronation_deg", "wrist_flexion_deg", "wrist_deviation_deg"),
-                       np.degrees([flexion, bend, axial, plane, elevation, rotation, elbow,
-                                   pronation_from_frames(H, elbow, F), *wrist])))
+        row = dict(
+            zip(
+                (
+                    "trunk_flexion_deg",
+                    "trunk_lateral_bend_deg",
+                    "trunk_axial_rotation_deg",
+                    "shoulder_plane_of_elevation_deg",
+                    "shoulder_elevation_deg",
+                    "shoulder_axial_rotation_deg",
+                    "elbow_flexion_deg",
+                    "forearm_pronation_deg",
+                    "wrist_flexion_deg",
+                    "wrist_deviation_deg",
+                ),
+                np.degrees(
+                    [
+                        flexion,
+                        bend,
+                        axial,
+                        plane,
+                        elevation,
+                        rotation,
+                        elbow,
+                        pronation_from_frames(H, elbow, F),
+                        *wrist,
+                    ]
+                ),
+            )
+        )
         if side == "left":
             row["trunk_lateral_bend_deg"] *= -1
             row["trunk_axial_rotation_deg"] *= -1
@@ -396,8 +479,13 @@ def write_bvh_task(task: pd.DataFrame, path: str | pathlib.Path, subject, mappin
     A = mapping.bvh_axes if mapping.bvh_axes is not None else WRITER_AXES
     to_bvh = lambda v: A.T @ v  # model global -> BVH world
     chest = np.array([0.0, 0.0, rest_joints["gh"][2] - 25.0])  # the chest joint 25 cm below the shoulders
-    offsets = [np.zeros(3), np.zeros(3), rest_joints["gh"] - chest, rest_joints["elbow"] - rest_joints["gh"],
-               rest_joints["wrist"] - rest_joints["elbow"]]
+    offsets = [
+        np.zeros(3),
+        np.zeros(3),
+        rest_joints["gh"] - chest,
+        rest_joints["elbow"] - rest_joints["gh"],
+        rest_joints["wrist"] - rest_joints["elbow"],
+    ]
     end_site = rest_joints["grip"] - rest_joints["wrist"]
     rest = _rest_frames(posture)
     lines = ["HIERARCHY"]
@@ -406,13 +494,20 @@ def write_bvh_task(task: pd.DataFrame, path: str | pathlib.Path, subject, mappin
         full = name if k < 2 else prefix + name
         pad = "  " * depth
         channels = ([f"{a}position" for a in "XYZ"] if k == 0 else []) + [f"{a}rotation" for a in order]
-        lines += [f"{pad}{'ROOT' if k == 0 else 'JOINT'} {full}", f"{pad}{{",
-                  f"{pad}  OFFSET " + " ".join(f"{v:.6f}" for v in to_bvh(offsets[k])),
-                  f"{pad}  CHANNELS {len(channels)} " + " ".join(channels)]
+        lines += [
+            f"{pad}{'ROOT' if k == 0 else 'JOINT'} {full}",
+            f"{pad}{{",
+            f"{pad}  OFFSET " + " ".join(f"{v:.6f}" for v in to_bvh(offsets[k])),
+            f"{pad}  CHANNELS {len(channels)} " + " ".join(channels),
+        ]
         depth += 1
     pad = "  " * depth
-    lines += [f"{pad}End Site", f"{pad}{{", f"{pad}  OFFSET " + " ".join(f"{v:.6f}" for v in to_bvh(end_site)),
-              f"{pad}}}"]
+    lines += [
+        f"{pad}End Site",
+        f"{pad}{{",
+        f"{pad}  OFFSET " + " ".join(f"{v:.6f}" for v in to_bvh(end_site)),
+        f"{pad}}}",
+    ]
     lines += ["  " * d + "}" for d in range(depth - 1, -1, -1)]
     dt = float(np.median(np.diff(task.time_s))) if len(task) > 1 else 1.0
     lines += ["MOTION", f"Frames: {len(task)}", f"Frame Time: {dt:.6f}"]
@@ -421,10 +516,13 @@ def write_bvh_task(task: pd.DataFrame, path: str | pathlib.Path, subject, mappin
         bend, axial = r["trunk_lateral_bend_deg"], r["trunk_axial_rotation_deg"]
         if side == "left":
             bend, axial = -bend, -axial
-        f = posture_frames((r["trunk_flexion_deg"], bend, axial),
-                           (r["shoulder_plane_of_elevation_deg"], r["shoulder_elevation_deg"],
-                            r["shoulder_axial_rotation_deg"]), r["elbow_flexion_deg"], r["forearm_pronation_deg"],
-                           (r["wrist_flexion_deg"], r["wrist_deviation_deg"]))
+        f = posture_frames(
+            (r["trunk_flexion_deg"], bend, axial),
+            (r["shoulder_plane_of_elevation_deg"], r["shoulder_elevation_deg"], r["shoulder_axial_rotation_deg"]),
+            r["elbow_flexion_deg"],
+            r["forearm_pronation_deg"],
+            (r["wrist_flexion_deg"], r["wrist_deviation_deg"]),
+        )
         globals_ = [np.eye(3)]
         for segment in ("thorax", "humerus", "forearm", "hand"):
             since_rest = f[segment] @ rest[segment].T

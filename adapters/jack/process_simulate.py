@@ -24,10 +24,15 @@ import pandas as pd
 from shoulder_fmu.errors import InputError, InputWarning
 from shoulder_fmu.formats.common import TaskFile, parse_number, read_text
 from shoulder_fmu.formats.mapping import Mapping, load_mapping
-from shoulder_fmu.task import (IGNORE_EXTRA_HINT, INPUT_COLUMNS, TIME_COLUMN, check_unique_columns,
-                               unknown_column_message)
+from shoulder_fmu.task import (
+    IGNORE_EXTRA_HINT,
+    INPUT_COLUMNS,
+    TIME_COLUMN,
+    check_unique_columns,
+    unknown_column_message,
+)
 
-_ANGLE = re.compile(r".+_rad$")        # <joint>_<rx|ry|rz>_rad, or any source an edited mapping names
+_ANGLE = re.compile(r".+_rad$")  # <joint>_<rx|ry|rz>_rad, or any source an edited mapping names
 _TRANSLATION = re.compile(r".+_mm$")
 MAX_ANGLE_RAD = 100.0  # 16 turns: beyond it a value is not a joint angle (and its degrees overflow)
 
@@ -36,8 +41,11 @@ def read_joint_angle_table(path: str | pathlib.Path, ignore_extra_columns: bool 
     """The table in degrees, columns without the unit suffix (``right_elbow_rx``), ``time_s`` and load columns
     as they are; translations left out. Other columns are an error, or left out with ``ignore_extra_columns``."""
     source = str(path)
-    lines = [(n, line) for n, line in enumerate(read_text(path, "a Process Simulate joint-angle table").splitlines(), 1)
-             if line.strip() and not line.lstrip().startswith("#")]
+    lines = [
+        (n, line)
+        for n, line in enumerate(read_text(path, "a Process Simulate joint-angle table").splitlines(), 1)
+        if line.strip() and not line.lstrip().startswith("#")
+    ]
     if not lines:
         raise InputError("no header row: expected time_s and <joint>_<rx|ry|rz>_rad columns", source=source)
     (header_line, header), body = lines[0], lines[1:]
@@ -45,16 +53,25 @@ def read_joint_angle_table(path: str | pathlib.Path, ignore_extra_columns: bool 
     check_unique_columns(names, source, header_line)
     if TIME_COLUMN not in names:
         raise InputError(f"no {TIME_COLUMN} column", source=source, line=header_line)
-    extra = [n for n in names
-             if not (n == TIME_COLUMN or n in INPUT_COLUMNS or _ANGLE.match(n) or _TRANSLATION.match(n))]
+    extra = [
+        n for n in names if not (n == TIME_COLUMN or n in INPUT_COLUMNS or _ANGLE.match(n) or _TRANSLATION.match(n))
+    ]
     if extra and not ignore_extra_columns:
-        expected = ("time_s, <joint>_<rx|ry|rz>_rad angles, <joint>_<tx|ty|tz>_mm translations or the task's load "
-                    "columns")
-        raise InputError(f"{unknown_column_message(extra[0], [TIME_COLUMN, *INPUT_COLUMNS], expected)} "
-                         f"({IGNORE_EXTRA_HINT})", source=source, line=header_line, field=extra[0])
+        expected = (
+            "time_s, <joint>_<rx|ry|rz>_rad angles, <joint>_<tx|ty|tz>_mm translations or the task's load columns"
+        )
+        raise InputError(
+            f"{unknown_column_message(extra[0], [TIME_COLUMN, *INPUT_COLUMNS], expected)} ({IGNORE_EXTRA_HINT})",
+            source=source,
+            line=header_line,
+            field=extra[0],
+        )
     if extra:
-        warnings.warn(f"{source}: column(s) {', '.join(extra)} are not joint-angle or task columns: left out",
-                      InputWarning, stacklevel=1)
+        warnings.warn(
+            f"{source}: column(s) {', '.join(extra)} are not joint-angle or task columns: left out",
+            InputWarning,
+            stacklevel=1,
+        )
     if not body:
         raise InputError("no rows after the header", source=source, line=header_line)
     data = np.empty((len(body), len(names)))
@@ -67,8 +84,12 @@ def read_joint_angle_table(path: str | pathlib.Path, ignore_extra_columns: bool 
     too_large = np.abs(data[:, angles]) > MAX_ANGLE_RAD
     if too_large.any():
         r, k = (int(v[0]) for v in np.nonzero(too_large))
-        raise InputError(f"{data[r, angles[k]]:g} rad: expected a joint angle in radians (at most {MAX_ANGLE_RAD:g} "
-                         "in size)", source=source, line=body[r][0], field=names[angles[k]])
+        raise InputError(
+            f"{data[r, angles[k]]:g} rad: expected a joint angle in radians (at most {MAX_ANGLE_RAD:g} in size)",
+            source=source,
+            line=body[r][0],
+            field=names[angles[k]],
+        )
     columns = {}
     for k, name in enumerate(names):
         if _ANGLE.match(name):
@@ -78,8 +99,9 @@ def read_joint_angle_table(path: str | pathlib.Path, ignore_extra_columns: bool 
     return pd.DataFrame(columns)
 
 
-def read_process_simulate(path: str | pathlib.Path, mapping: Mapping | None = None, side: str = "right",
-                          ignore_extra_columns: bool = False) -> TaskFile:
+def read_process_simulate(
+    path: str | pathlib.Path, mapping: Mapping | None = None, side: str = "right", ignore_extra_columns: bool = False
+) -> TaskFile:
     """Task of one arm from a Process Simulate joint-angle table through a joint mapping (default: the shipped one)."""
     mapping = mapping or load_mapping()
     return mapping.apply(read_joint_angle_table(path, ignore_extra_columns), source=str(path), side=side)

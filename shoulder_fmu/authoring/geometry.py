@@ -45,8 +45,13 @@ UPPER_TRUNK_STATURE_RATIO = 170.7 / 1741.0
 SOURCE_SPECIFIC_TENSION = 88e4  # N/m^2
 #: The girdle angles of the rhythm (the order of SM_GIRDLE_*). The thoracoscapular model's clavicle has two
 #: degrees of freedom: its ISB axial rotation is zero in all measured frames, and so in the rhythm.
-RHYTHM_ANGLES = ("clavicle_protraction", "clavicle_elevation", "scapula_protraction", "scapula_lateral_rotation",
-                 "scapula_tilt")
+RHYTHM_ANGLES = (
+    "clavicle_protraction",
+    "clavicle_elevation",
+    "scapula_protraction",
+    "scapula_lateral_rotation",
+    "scapula_tilt",
+)
 RHYTHM_REGRESSORS = ("1", "e", "e*sin(p)", "e^2*sin(p)")
 FIT_TRIALS = ("ABD01", "ABD02", "FLX01", "FLX02", "SHRUG01", "SHRUG02")
 CHECK_TRIALS = ("ABD03", "FLX03", "SHRUG03")
@@ -58,6 +63,7 @@ def unit(v) -> np.ndarray:
 
 
 # ---- ISB frames (Wu et al. 2005) from landmarks, columns x, y, z ------------------------------------------------
+
 
 def thorax_frame(ij, c7, px, t8) -> np.ndarray:
     y = unit((ij + c7) / 2 - (px + t8) / 2)
@@ -139,6 +145,7 @@ def rhythm_regressors(plane, elevation) -> np.ndarray:
 
 # ---- the landmark sets of each source model ----------------------------------------------------------------
 
+
 @dataclasses.dataclass
 class SourceFrames:
     """ISB frames (global pose of the source model) with their origins and reference lengths."""
@@ -173,19 +180,37 @@ def seth_frames(model: Model, poses: dict[str, Transform]) -> SourceFrames:
     T = thorax_frame(ij, c7, px, t8)
     H = humerus_frame(gh, elbow, mk("EpL"), mk("EpM"))
     _, _, scap_body, ac_scapula_local = model.constraints["AC"]
-    landmark = {"ij": ("thorax", ij), "px": ("thorax", px), "sc": ("thorax", sc), "ac_clavicle": ("clavicle", ac),
-                "ac_scapula": ("scapula", poses[scap_body].apply(ac_scapula_local)), "aa": ("scapula", aa),
-                "ts": ("scapula", ts), "ai": ("scapula", ai), "gh": ("scapula", gh), "elbow": ("humerus", elbow),
-                "wrist": ("forearm", wrist)}
+    landmark = {
+        "ij": ("thorax", ij),
+        "px": ("thorax", px),
+        "sc": ("thorax", sc),
+        "ac_clavicle": ("clavicle", ac),
+        "ac_scapula": ("scapula", poses[scap_body].apply(ac_scapula_local)),
+        "aa": ("scapula", aa),
+        "ts": ("scapula", ts),
+        "ai": ("scapula", ai),
+        "gh": ("scapula", gh),
+        "elbow": ("humerus", elbow),
+        "wrist": ("forearm", wrist),
+    }
     if "Glenoid_Center" in model.markers:
         landmark["glenoid_centre"] = ("scapula", mk("Glenoid_Center"))
     return SourceFrames(
-        R={"thorax": T, "clavicle": clavicle_frame(sc, ac, T[:, 1]), "scapula": scapula_frame(aa, ts, ai),
-           "humerus": H, "forearm": forearm_frame(H, elbow, wrist)},
+        R={
+            "thorax": T,
+            "clavicle": clavicle_frame(sc, ac, T[:, 1]),
+            "scapula": scapula_frame(aa, ts, ai),
+            "humerus": H,
+            "forearm": forearm_frame(H, elbow, wrist),
+        },
         origin={"thorax": ij, "clavicle": sc, "scapula": aa, "humerus": gh, "forearm": elbow},
-        length={"thorax": float(np.linalg.norm((ij + c7) / 2 - (px + t8) / 2)), "clavicle": float(np.linalg.norm(ac - sc)),
-                "scapula": float(np.linalg.norm(aa - ts)), "humerus": float(np.linalg.norm(gh - elbow)),
-                "forearm": float(np.linalg.norm(wrist - elbow))},
+        length={
+            "thorax": float(np.linalg.norm((ij + c7) / 2 - (px + t8) / 2)),
+            "clavicle": float(np.linalg.norm(ac - sc)),
+            "scapula": float(np.linalg.norm(aa - ts)),
+            "humerus": float(np.linalg.norm(gh - elbow)),
+            "forearm": float(np.linalg.norm(wrist - elbow)),
+        },
         landmark=landmark,
     )
 
@@ -198,9 +223,11 @@ def das_frames(model: Model, poses: dict[str, Transform]) -> SourceFrames:
     elbow = (poses["humerus_r"] @ model.joints["hu"].parent_offset).p
     wrist = (poses["radius_r"] @ model.joints["radiocarpal"].parent_offset).p
     H = humerus_frame(gh, elbow, mk("EL"), mk("EM"))
-    return SourceFrames(R={"humerus": H, "forearm": forearm_frame(H, elbow, wrist)},
-                        origin={"humerus": gh, "forearm": elbow},
-                        length={"humerus": float(np.linalg.norm(gh - elbow)), "forearm": float(np.linalg.norm(wrist - elbow))})
+    return SourceFrames(
+        R={"humerus": H, "forearm": forearm_frame(H, elbow, wrist)},
+        origin={"humerus": gh, "forearm": elbow},
+        length={"humerus": float(np.linalg.norm(gh - elbow)), "forearm": float(np.linalg.norm(wrist - elbow))},
+    )
 
 
 # ---- muscles -------------------------------------------------------------------------------------------------
@@ -217,24 +244,38 @@ ELEMENTS = [
     ("triceps_1", [[(SETH, "TRIlong", slice(1, 2)), (ARM26, "TRIlong", slice(3, None), ("TRI",))]]),
     ("triceps_2", [[(ARM26, "TRIlat", None)]]),
     ("triceps_3", [[(ARM26, "TRImed", None)]]),
-    *((name, [[(SETH, source, None)] for source in sources]) for name, sources in (
-        ("teres_major", ["TeresMajor"]),
-        ("subscapularis_1", ["Subscapularis_S"]), ("subscapularis_2", ["Subscapularis_M"]),
-        ("subscapularis_3", ["Subscapularis_I"]), ("teres_minor", ["TeresMinor"]),
-        ("infraspinatus_1", ["Infraspinatus_S"]), ("infraspinatus_2", ["Infraspinatus_I"]),
-        ("supraspinatus", ["Supraspinatus_A", "Supraspinatus_P"]),
-        ("middle_deltoid", ["DeltoideusScapula_M"]), ("anterior_deltoid", ["DeltoideusClavicle_A"]),
-        ("posterior_deltoid", ["DeltoideusScapula_P"]), ("coracobrachialis", ["Coracobrachialis"]),
-        ("upper_latissimus_dorsi", ["LatissimusDorsi_S"]),
-        ("lower_latissimus_dorsi", ["LatissimusDorsi_M", "LatissimusDorsi_I"]),
-        ("pectoralis_major_1", ["PectoralisMajorClavicle_S"]),
-        ("pectoralis_major_2", ["PectoralisMajorThorax_M", "PectoralisMajorThorax_I"]),
-        ("trapezius_1", ["TrapeziusClavicle_S"]), ("trapezius_2", ["TrapeziusScapula_S"]),
-        ("trapezius_3", ["TrapeziusScapula_M"]), ("trapezius_4", ["TrapeziusScapula_I"]),
-        ("pectoralis_minor", ["PectoralisMinor"]), ("levator_scapulae", ["LevatorScapulae"]),
-        ("rhomboid_minor", ["Rhomboideus_S"]), ("rhomboid_major", ["Rhomboideus_I"]),
-        ("upper_serratus_anterior", ["SerratusAnterior_S"]), ("middle_serratus_anterior", ["SerratusAnterior_M"]),
-        ("lower_serratus_anterior", ["SerratusAnterior_I"]))),
+    *(
+        (name, [[(SETH, source, None)] for source in sources])
+        for name, sources in (
+            ("teres_major", ["TeresMajor"]),
+            ("subscapularis_1", ["Subscapularis_S"]),
+            ("subscapularis_2", ["Subscapularis_M"]),
+            ("subscapularis_3", ["Subscapularis_I"]),
+            ("teres_minor", ["TeresMinor"]),
+            ("infraspinatus_1", ["Infraspinatus_S"]),
+            ("infraspinatus_2", ["Infraspinatus_I"]),
+            ("supraspinatus", ["Supraspinatus_A", "Supraspinatus_P"]),
+            ("middle_deltoid", ["DeltoideusScapula_M"]),
+            ("anterior_deltoid", ["DeltoideusClavicle_A"]),
+            ("posterior_deltoid", ["DeltoideusScapula_P"]),
+            ("coracobrachialis", ["Coracobrachialis"]),
+            ("upper_latissimus_dorsi", ["LatissimusDorsi_S"]),
+            ("lower_latissimus_dorsi", ["LatissimusDorsi_M", "LatissimusDorsi_I"]),
+            ("pectoralis_major_1", ["PectoralisMajorClavicle_S"]),
+            ("pectoralis_major_2", ["PectoralisMajorThorax_M", "PectoralisMajorThorax_I"]),
+            ("trapezius_1", ["TrapeziusClavicle_S"]),
+            ("trapezius_2", ["TrapeziusScapula_S"]),
+            ("trapezius_3", ["TrapeziusScapula_M"]),
+            ("trapezius_4", ["TrapeziusScapula_I"]),
+            ("pectoralis_minor", ["PectoralisMinor"]),
+            ("levator_scapulae", ["LevatorScapulae"]),
+            ("rhomboid_minor", ["Rhomboideus_S"]),
+            ("rhomboid_major", ["Rhomboideus_I"]),
+            ("upper_serratus_anterior", ["SerratusAnterior_S"]),
+            ("middle_serratus_anterior", ["SerratusAnterior_M"]),
+            ("lower_serratus_anterior", ["SerratusAnterior_I"]),
+        )
+    ),
 ]
 #: Why a strand joins two sources. The thoracoscapular model holds the elbow straight (its elbow muscles run
 #: straight to the forearm, its triceps long head to a point distal to the elbow axis); arm26 (Holzbaur et al.
@@ -243,37 +284,68 @@ ELEMENTS = [
 #: the humerus and over the elbow (which gives the elbow moment arm) is arm26's; the maximum force is the first's.
 COMPOSITES = {
     "biceps_1": "origin (supraglenoid tubercle) over the humeral head to the bicipital groove from the "
-                "thoracoscapular model; down the humerus and to the radial tuberosity from arm26",
+    "thoracoscapular model; down the humerus and to the radial tuberosity from arm26",
     "biceps_2": "origin (coracoid) from the thoracoscapular model; along the humerus and to the radial tuberosity "
-                "from arm26 (the source's straight coracoid-to-radius line passes through the flexed arm)",
+    "from arm26 (the source's straight coracoid-to-radius line passes through the flexed arm)",
     "triceps_1": "origin (infraglenoid tubercle) from the thoracoscapular model, straight down the arm as there; from "
-                 "arm26's last point on the posterior humerus above the elbow over the elbow cylinder to the olecranon "
-                 "(without arm26's wraps over the humeral head and glenoid, which belong to its own proximal path)",
+    "arm26's last point on the posterior humerus above the elbow over the elbow cylinder to the olecranon "
+    "(without arm26's wraps over the humeral head and glenoid, which belong to its own proximal path)",
 }
 #: arm26's elbow cylinder TRI has no side (OpenSim's quadrant 'all'): the path takes the shorter way, which near
 #: full extension puts the brachialis behind the elbow (an extensor). Anatomy fixes the side: the flexor passes in
 #: front of the elbow axis, the triceps behind (humerus ISB x is anterior).
-ELBOW_SIDE = {"brachialis": np.array([1.0, 0.0, 0.0]), "triceps_1": np.array([-1.0, 0.0, 0.0]),
-              "triceps_2": np.array([-1.0, 0.0, 0.0]), "triceps_3": np.array([-1.0, 0.0, 0.0])}
+ELBOW_SIDE = {
+    "brachialis": np.array([1.0, 0.0, 0.0]),
+    "triceps_1": np.array([-1.0, 0.0, 0.0]),
+    "triceps_2": np.array([-1.0, 0.0, 0.0]),
+    "triceps_3": np.array([-1.0, 0.0, 0.0]),
+}
 
 # The four muscles no source has, placed from anatomical landmarks (ESTIMATES, reasoning in docs/geometry.md):
 # name -> (origin body, description, insertion body, description, PCSA cm^2). The model has no head or neck
 # segment: the hyoid bone and the mastoid process are taken as fixed to the thorax.
 ESTIMATED_MUSCLES = {
-    "sternohyoid": ("clavicle", "posterior surface of the medial end: 10 % along SC-AC, 1 cm behind its axis",
-                    "thorax", "hyoid body: 6 cm above, 2 cm in front of and 1 cm right of IJ", 1.0),
-    "omohyoid": ("scapula", "superior border at the suprascapular notch: midway between the coracoid (pectoralis "
-                 "minor insertion) and the superior angle", "thorax",
-                 "hyoid body, lateral to the sternohyoid: 6 cm above, 2 cm in front of and 1.5 cm right of IJ", 0.6),
-    "subclavius": ("thorax", "first costochondral junction: 2 cm below, 1 cm in front of and 3 cm right of IJ",
-                   "clavicle", "subclavian groove: 50 % along SC-AC, 1 cm below its axis", 1.5),
-    "sternocleidomastoid": ("clavicle", "clavicular head: 20 % along SC-AC, 0.5 cm above its axis", "thorax",
-                            "mastoid process: 15 cm above, 6 cm behind and 5 cm right of IJ", 2.0),
+    "sternohyoid": (
+        "clavicle",
+        "posterior surface of the medial end: 10 % along SC-AC, 1 cm behind its axis",
+        "thorax",
+        "hyoid body: 6 cm above, 2 cm in front of and 1 cm right of IJ",
+        1.0,
+    ),
+    "omohyoid": (
+        "scapula",
+        "superior border at the suprascapular notch: midway between the coracoid (pectoralis "
+        "minor insertion) and the superior angle",
+        "thorax",
+        "hyoid body, lateral to the sternohyoid: 6 cm above, 2 cm in front of and 1.5 cm right of IJ",
+        0.6,
+    ),
+    "subclavius": (
+        "thorax",
+        "first costochondral junction: 2 cm below, 1 cm in front of and 3 cm right of IJ",
+        "clavicle",
+        "subclavian groove: 50 % along SC-AC, 1 cm below its axis",
+        1.5,
+    ),
+    "sternocleidomastoid": (
+        "clavicle",
+        "clavicular head: 20 % along SC-AC, 0.5 cm above its axis",
+        "thorax",
+        "mastoid process: 15 cm above, 6 cm behind and 5 cm right of IJ",
+        2.0,
+    ),
 }
 
 SOURCE_BODY = {  # source body -> our segment (forearm points are taken at elbow flexion 0 and pronation 0)
-    "thorax": "thorax", "clavicle": "clavicle", "scapula": "scapula", "humerus": "humerus", "ulna": "forearm",
-    "radius": "forearm", "humerus_r": "humerus", "ulna_r": "forearm", "radius_r": "forearm",
+    "thorax": "thorax",
+    "clavicle": "clavicle",
+    "scapula": "scapula",
+    "humerus": "humerus",
+    "ulna": "forearm",
+    "radius": "forearm",
+    "humerus_r": "humerus",
+    "ulna_r": "forearm",
+    "radius_r": "forearm",
 }
 ARM26_AS_SETH = {"r_humerus": "humerus", "r_ulna_radius_hand": "ulna"}  # the same Holzbaur (2005) body frames
 OBSTACLE_KINDS = ("sphere", "cylinder", "ellipsoid")  # SM_OBSTACLE_* - 1
@@ -285,12 +357,12 @@ MOVING_COORDINATE = ("GlenoHumeral", "shoulder_elv")
 
 @dataclasses.dataclass
 class Obstacle:
-    name: str        # "source file:wrap object"
+    name: str  # "source file:wrap object"
     kind: str
     body: str
     centre: np.ndarray  # fractions, ISB body frame
-    axes: np.ndarray    # rows: the obstacle's axes in the ISB body frame
-    size: np.ndarray    # fractions: sphere (r, 0, 0); cylinder (r, half length, 0); ellipsoid semi-axes
+    axes: np.ndarray  # rows: the obstacle's axes in the ISB body frame
+    size: np.ndarray  # fractions: sphere (r, 0, 0); cylinder (r, half length, 0); ellipsoid semi-axes
     quadrant: str
 
 
@@ -299,10 +371,10 @@ class Strand:
     weight: float
     max_force: float
     bodies: list[str]
-    points: list[np.ndarray]   # fractions of the segment reference lengths, ISB segment frames
-    slopes: list[np.ndarray]   # fractions per rad of the moving angle
+    points: list[np.ndarray]  # fractions of the segment reference lengths, ISB segment frames
+    slopes: list[np.ndarray]  # fractions per rad of the moving angle
     wraps: list[tuple[int, int, int, np.ndarray]]  # in path order: obstacle, first and last segment, side
-    rest: list[np.ndarray]     # global points of the thoracoscapular model at rest (metres)
+    rest: list[np.ndarray]  # global points of the thoracoscapular model at rest (metres)
     description: str
     parts: list[tuple] = dataclasses.field(default_factory=list)  # the ELEMENTS parts it was built from
 
@@ -337,8 +409,15 @@ def _obstacle(models, poses, frames, source: str, name: str) -> Obstacle:
         size = np.array([w.size[0], 0.5 * w.size[1], 0.0])
     else:
         size = np.asarray(w.size, float)
-    return Obstacle(f"{source.split('/')[0]}:{name}", w.kind, segment, fr.local(segment, W.p),
-                    (fr.R[segment].T @ W.R).T, size / L, w.quadrant)
+    return Obstacle(
+        f"{source.split('/')[0]}:{name}",
+        w.kind,
+        segment,
+        fr.local(segment, W.p),
+        (fr.R[segment].T @ W.R).T,
+        size / L,
+        w.quadrant,
+    )
 
 
 def _global(frames, segment: str, fraction) -> np.ndarray:
@@ -396,10 +475,13 @@ def _strand(models, poses, frames, parts, obstacles: list[Obstacle], element: st
             name = f"{source.split('/')[0]}:{pw.wrap}"
             k = next((i for i, o in enumerate(obstacles) if o.name == name), len(obstacles))
             o = obstacles[k] if k < len(obstacles) else _obstacle(models, poses, frames, source, pw.wrap)
-            first, last = (pw.range[0] - 1, pw.range[1] - 1) if pw.range[0] > 0 else (0, 10 ** 6)
+            first, last = (pw.range[0] - 1, pw.range[1] - 1) if pw.range[0] > 0 else (0, 10**6)
             # the segments of this part in the wrap's range (the core wraps the first that the line would cut)
-            segments = [s for s in range(len(points) - 1) if owner[s][0] == part and owner[s + 1][0] == part
-                        and first <= owner[s][1] and owner[s + 1][1] <= last]
+            segments = [
+                s
+                for s in range(len(points) - 1)
+                if owner[s][0] == part and owner[s + 1][0] == part and first <= owner[s][1] and owner[s + 1][1] <= last
+            ]
             if not segments:
                 continue
             if k == len(obstacles):
@@ -429,12 +511,16 @@ def moving_angle(models, poses, frames) -> dict:
     fr, p = frames[SETH], poses[SETH]
     scapula_axis = fr.R["scapula"].T @ (p[joint.parent_body].R @ joint.parent_offset.R @ np.array([0.0, 1.0, 0.0]))
     humerus_axis = fr.R["humerus"].T @ (p[joint.child_body].R @ joint.child_offset.R @ a3)
-    return {"axes": np.array([scapula_axis, humerus_axis]), "rho": float(np.hypot(a3[1], a3[2])),
-            "phi": float(np.arctan2(a3[2], a3[1]))}
+    return {
+        "axes": np.array([scapula_axis, humerus_axis]),
+        "rho": float(np.hypot(a3[1], a3[2])),
+        "phi": float(np.arctan2(a3[2], a3[1])),
+    }
 
 
-def build_muscles(models: dict[str, Model], poses: dict[str, dict], frames: dict[str, SourceFrames],
-                  geometry: dict) -> tuple[list[Element], list[Obstacle]]:
+def build_muscles(
+    models: dict[str, Model], poses: dict[str, dict], frames: dict[str, SourceFrames], geometry: dict
+) -> tuple[list[Element], list[Obstacle]]:
     elements, obstacles = [], []
     for name, strands in ELEMENTS:
         built = [_strand(models, poses, frames, parts, obstacles, name) for parts in strands]
@@ -466,30 +552,79 @@ def build_muscles(models: dict[str, Model], poses: dict[str, dict], frames: dict
     for name, (b0, what0, b1, what1, pcsa_cm2) in ESTIMATED_MUSCLES.items():
         force = pcsa_cm2 * 1e-4 * SOURCE_SPECIFIC_TENSION
         pts = list(estimated[name])
-        strand = Strand(1.0, force, [b0, b1], pts, [np.zeros(3), np.zeros(3)], [],
-                        [_global(frames, b, p) for b, p in zip((b0, b1), pts)], "landmarks")
-        elements.append(Element(name, "estimate", [strand], (b0, b1), force,
-                                f"ESTIMATE from landmarks: origin {what0}; insertion {what1}; PCSA {pcsa_cm2} cm^2 "
-                                "(order of magnitude of a strap or neck muscle)"))
-    spec_order = ["biceps_1", "biceps_2", "brachialis", "brachioradialis", "triceps_1", "triceps_2", "triceps_3",
-                  "teres_major", "subscapularis_1", "subscapularis_2", "subscapularis_3", "teres_minor",
-                  "infraspinatus_1", "infraspinatus_2", "supraspinatus", "middle_deltoid", "anterior_deltoid",
-                  "posterior_deltoid", "coracobrachialis", "upper_latissimus_dorsi", "lower_latissimus_dorsi",
-                  "pectoralis_major_1", "pectoralis_major_2", "trapezius_1", "trapezius_2", "trapezius_3",
-                  "trapezius_4", "pectoralis_minor", "levator_scapulae", "rhomboid_minor", "rhomboid_major",
-                  "upper_serratus_anterior", "middle_serratus_anterior", "lower_serratus_anterior", "sternohyoid",
-                  "omohyoid", "subclavius", "sternocleidomastoid"]
+        strand = Strand(
+            1.0,
+            force,
+            [b0, b1],
+            pts,
+            [np.zeros(3), np.zeros(3)],
+            [],
+            [_global(frames, b, p) for b, p in zip((b0, b1), pts)],
+            "landmarks",
+        )
+        elements.append(
+            Element(
+                name,
+                "estimate",
+                [strand],
+                (b0, b1),
+                force,
+                f"ESTIMATE from landmarks: origin {what0}; insertion {what1}; PCSA {pcsa_cm2} cm^2 "
+                "(order of magnitude of a strap or neck muscle)",
+            )
+        )
+    spec_order = [
+        "biceps_1",
+        "biceps_2",
+        "brachialis",
+        "brachioradialis",
+        "triceps_1",
+        "triceps_2",
+        "triceps_3",
+        "teres_major",
+        "subscapularis_1",
+        "subscapularis_2",
+        "subscapularis_3",
+        "teres_minor",
+        "infraspinatus_1",
+        "infraspinatus_2",
+        "supraspinatus",
+        "middle_deltoid",
+        "anterior_deltoid",
+        "posterior_deltoid",
+        "coracobrachialis",
+        "upper_latissimus_dorsi",
+        "lower_latissimus_dorsi",
+        "pectoralis_major_1",
+        "pectoralis_major_2",
+        "trapezius_1",
+        "trapezius_2",
+        "trapezius_3",
+        "trapezius_4",
+        "pectoralis_minor",
+        "levator_scapulae",
+        "rhomboid_minor",
+        "rhomboid_major",
+        "upper_serratus_anterior",
+        "middle_serratus_anterior",
+        "lower_serratus_anterior",
+        "sternohyoid",
+        "omohyoid",
+        "subclavius",
+        "sternocleidomastoid",
+    ]
     assert [e.name for e in elements] == spec_order, "the element order must be the result table's"
     return elements, obstacles
 
 
 # ---- rhythm ------------------------------------------------------------------------------------------------------
 
+
 def read_mot(path: pathlib.Path) -> tuple[list[str], np.ndarray]:
     lines = path.read_text().splitlines()
     start = next(i for i, line in enumerate(lines) if line.strip() == "endheader") + 1
     names = lines[start].split()
-    return names, np.array([[float(v) for v in line.split()] for line in lines[start + 1:] if line.strip()])
+    return names, np.array([[float(v) for v in line.split()] for line in lines[start + 1 :] if line.strip()])
 
 
 def trial_angles(model: Model, path: pathlib.Path, step: int = 5) -> np.ndarray:
@@ -516,14 +651,22 @@ def fit_rhythm(trials: dict[str, np.ndarray]) -> tuple[np.ndarray, list[dict]]:
     for t, a in trials.items():
         r = np.degrees(a[:, 2:] - rhythm_regressors(a[:, 0], a[:, 1]) @ coef.T)
         for k, angle in enumerate(RHYTHM_ANGLES):
-            report.append({"trial": t, "role": "fit" if t in FIT_TRIALS else "held out", "angle": angle,
-                           "frames": len(a), "rms_deg": float(np.sqrt(np.mean(r[:, k] ** 2))),
-                           "max_abs_deg": float(np.max(np.abs(r[:, k]))),
-                           "elevation_range_deg": f"{np.degrees(a[:, 1].min()):.0f}-{np.degrees(a[:, 1].max()):.0f}"})
+            report.append(
+                {
+                    "trial": t,
+                    "role": "fit" if t in FIT_TRIALS else "held out",
+                    "angle": angle,
+                    "frames": len(a),
+                    "rms_deg": float(np.sqrt(np.mean(r[:, k] ** 2))),
+                    "max_abs_deg": float(np.max(np.abs(r[:, k]))),
+                    "elevation_range_deg": f"{np.degrees(a[:, 1].min()):.0f}-{np.degrees(a[:, 1].max()):.0f}",
+                }
+            )
     return coef, report
 
 
 # ---- the girdle chain as the core builds it (thorax -> SC -> clavicle -> AC -> scapula), unscaled -------------
+
 
 def chain_points(geometry: dict, angles: np.ndarray, names: tuple[str, ...]) -> np.ndarray:
     """Scapula points (fractions, scapula frame) in the thorax frame (metres of the source) for girdle angles."""
@@ -550,16 +693,29 @@ MAXSTRAND, MAXPOINT, MAXWRAP, MAXOBSTACLE = 48, 10, 3, 16
 def author(data: pathlib.Path) -> dict:
     """All parameters (fractions of the source's segment lengths unless said), with provenance rows."""
     models = {k: Model(data / k) for k in (SETH, SUBJECT, DAS, ARM26)}
-    poses = {SETH: models[SETH].body_poses({"elbow_flexion": 0.0, "pro_sup": 0.0}),
-             SUBJECT: models[SUBJECT].body_poses({}), DAS: models[DAS].body_poses({"EL_x": 0.0, "PS_y": 0.0})}
-    frames = {SETH: seth_frames(models[SETH], poses[SETH]), SUBJECT: seth_frames(models[SUBJECT], poses[SUBJECT]),
-              DAS: das_frames(models[DAS], poses[DAS])}
+    poses = {
+        SETH: models[SETH].body_poses({"elbow_flexion": 0.0, "pro_sup": 0.0}),
+        SUBJECT: models[SUBJECT].body_poses({}),
+        DAS: models[DAS].body_poses({"EL_x": 0.0, "PS_y": 0.0}),
+    }
+    frames = {
+        SETH: seth_frames(models[SETH], poses[SETH]),
+        SUBJECT: seth_frames(models[SUBJECT], poses[SUBJECT]),
+        DAS: das_frames(models[DAS], poses[DAS]),
+    }
     seth, subj = frames[SETH], frames[SUBJECT]
     params: list[dict] = []
 
     def record(name, value, unit, source, how):
-        params.append({"parameter": name, "value": " ".join(f"{v:.10g}" for v in np.ravel(value)), "unit": unit,
-                       "source": source, "how": how})
+        params.append(
+            {
+                "parameter": name,
+                "value": " ".join(f"{v:.10g}" for v in np.ravel(value)),
+                "unit": unit,
+                "source": source,
+                "how": how,
+            }
+        )
         return value
 
     g: dict = {"length": seth.length}
@@ -567,40 +723,94 @@ def author(data: pathlib.Path) -> dict:
     ij_px = float(np.linalg.norm(seth.landmark["ij"][1] - seth.landmark["px"][1]))
     stature = ij_px / UPPER_TRUNK_STATURE_RATIO
     g["stature_ratio"] = np.array([seth.length[b] / stature for b in ("thorax", "clavicle", "scapula")])
-    record("source_stature", stature, "m", SOURCE_CITATION[SETH],
-           "ESTIMATE: the model's IJ-PX distance over de Leva's (1996) male upper trunk/stature ratio 170.7/1741")
+    record(
+        "source_stature",
+        stature,
+        "m",
+        SOURCE_CITATION[SETH],
+        "ESTIMATE: the model's IJ-PX distance over de Leva's (1996) male upper trunk/stature ratio 170.7/1741",
+    )
     for b, k in zip(("thorax", "clavicle", "scapula"), g["stature_ratio"]):
-        record(f"{b}_length_over_stature", k, "1", SOURCE_CITATION[SETH],
-               {"thorax": "mid(IJ,C7)-mid(PX,T8) (markers ij, c7, px, t8)", "clavicle": "SC-AC (marker sc, AC point constraint)",
-                "scapula": "TS-AA (markers ts, aa)"}[b] + " over the source stature")
-    g["sc"] = record("sc_in_thorax", lm(seth, "sc"), "thorax length", SOURCE_CITATION[SETH],
-                     "sternoclavicular joint location relative to IJ, ISB thorax frame")
-    g["ac_clavicle"] = record("ac_in_clavicle", lm(seth, "ac_clavicle"), "clavicle length", SOURCE_CITATION[SETH],
-                              "AC point constraint, clavicle side (on the frame's z axis by construction)")
-    g["ac_scapula"] = record("ac_in_scapula", lm(seth, "ac_scapula"), "scapula length", SOURCE_CITATION[SETH],
-                             "AC point constraint, scapula side, relative to AA")
-    g["gh_scapula"] = record("gh_in_scapula", lm(seth, "gh"), "scapula length", SOURCE_CITATION[SETH],
-                             "glenohumeral joint location relative to AA")
+        record(
+            f"{b}_length_over_stature",
+            k,
+            "1",
+            SOURCE_CITATION[SETH],
+            {
+                "thorax": "mid(IJ,C7)-mid(PX,T8) (markers ij, c7, px, t8)",
+                "clavicle": "SC-AC (marker sc, AC point constraint)",
+                "scapula": "TS-AA (markers ts, aa)",
+            }[b]
+            + " over the source stature",
+        )
+    g["sc"] = record(
+        "sc_in_thorax",
+        lm(seth, "sc"),
+        "thorax length",
+        SOURCE_CITATION[SETH],
+        "sternoclavicular joint location relative to IJ, ISB thorax frame",
+    )
+    g["ac_clavicle"] = record(
+        "ac_in_clavicle",
+        lm(seth, "ac_clavicle"),
+        "clavicle length",
+        SOURCE_CITATION[SETH],
+        "AC point constraint, clavicle side (on the frame's z axis by construction)",
+    )
+    g["ac_scapula"] = record(
+        "ac_in_scapula",
+        lm(seth, "ac_scapula"),
+        "scapula length",
+        SOURCE_CITATION[SETH],
+        "AC point constraint, scapula side, relative to AA",
+    )
+    g["gh_scapula"] = record(
+        "gh_in_scapula",
+        lm(seth, "gh"),
+        "scapula length",
+        SOURCE_CITATION[SETH],
+        "glenohumeral joint location relative to AA",
+    )
     g["ai"] = record("inferior_angle", lm(seth, "ai"), "scapula length", SOURCE_CITATION[SETH], "marker ai")
     ts = lm(seth, "ts")
-    g["superior_angle"] = record("superior_angle", ts + 0.45 * (ts - g["ai"]), "scapula length", "ESTIMATE",
-                                 "on the medial border line AI->TS, 0.45 AI-TS above TS (TS lies about a third of "
-                                 "the medial border below the superior angle); markers ai, ts")
+    g["superior_angle"] = record(
+        "superior_angle",
+        ts + 0.45 * (ts - g["ai"]),
+        "scapula length",
+        "ESTIMATE",
+        "on the medial border line AI->TS, 0.45 AI-TS above TS (TS lies about a third of "
+        "the medial border below the superior angle); markers ai, ts",
+    )
     pm = models[SETH].muscles["PectoralisMinor"].points[-1]
-    g["coracoid"] = record("coracoid", seth.local("scapula", poses[SETH][pm.body].apply(pm.location)),
-                           "scapula length", SOURCE_CITATION[SETH], "pectoralis minor insertion (coracoid process)")
+    g["coracoid"] = record(
+        "coracoid",
+        seth.local("scapula", poses[SETH][pm.body].apply(pm.location)),
+        "scapula length",
+        SOURCE_CITATION[SETH],
+        "pectoralis minor insertion (coracoid process)",
+    )
     # glenoid: the subject model has the glenoid centre marker; fractions carry over between the two models
     centre, head = lm(subj, "glenoid_centre"), lm(subj, "gh")
     normal = unit(head - centre)
     superior = unit(np.array([0.0, 1.0, 0.0]) - normal[1] * normal)
     anterior = unit(np.cross(normal, superior))
     anterior *= np.sign(anterior[0])
-    g["glenoid_centre"] = record("glenoid_centre", g["gh_scapula"] + centre - head, "scapula length",
-                                 SOURCE_CITATION[SUBJECT], "marker Glenoid_Center of the subject model: its offset "
-                                 "from that model's GH centre (ISB scapula frame) applied to this GH centre")
-    g["glenoid_axes"] = record("glenoid_normal_superior_anterior", np.concatenate([normal, superior, anterior]), "1",
-                               SOURCE_CITATION[SUBJECT], "normal: glenoid centre -> GH joint centre; superior: "
-                               "scapula y made normal to it; anterior: normal x superior, forward")
+    g["glenoid_centre"] = record(
+        "glenoid_centre",
+        g["gh_scapula"] + centre - head,
+        "scapula length",
+        SOURCE_CITATION[SUBJECT],
+        "marker Glenoid_Center of the subject model: its offset "
+        "from that model's GH centre (ISB scapula frame) applied to this GH centre",
+    )
+    g["glenoid_axes"] = record(
+        "glenoid_normal_superior_anterior",
+        np.concatenate([normal, superior, anterior]),
+        "1",
+        SOURCE_CITATION[SUBJECT],
+        "normal: glenoid centre -> GH joint centre; superior: "
+        "scapula y made normal to it; anterior: normal x superior, forward",
+    )
 
     # ribcage: the scapulothoracic ellipsoid of the model (centre, radii) in the ISB thorax frame
     j = models[SETH].joints["scapulothoracic"]
@@ -609,28 +819,47 @@ def author(data: pathlib.Path) -> dict:
     rib_centre, rib_axes, rib_radii = T.T @ (F.p - ij) / LT, T.T @ F.R, j.ellipsoid_radii / LT
     elements, obstacles = build_muscles(models, poses, frames, g)
     g["moving"] = moving_angle(models, poses, frames)
-    record("moving_point_angle", np.r_[g["moving"]["axes"].ravel(), g["moving"]["rho"], g["moving"]["phi"]], "1, rad",
-           SOURCE_CITATION[SETH], "the glenohumeral elevation coordinate the latissimus's moving path points follow: "
-           "phi + acos((S a_s . H a_h) / rho); a_s = the joint's parent-frame y (scapula frame), a_h = its third "
-           "rotation axis (humerus frame); values a_s, a_h, rho, phi")
+    record(
+        "moving_point_angle",
+        np.r_[g["moving"]["axes"].ravel(), g["moving"]["rho"], g["moving"]["phi"]],
+        "1, rad",
+        SOURCE_CITATION[SETH],
+        "the glenohumeral elevation coordinate the latissimus's moving path points follow: "
+        "phi + acos((S a_s . H a_h) / rho); a_s = the joint's parent-frame y (scapula frame), a_h = its third "
+        "rotation axis (humerus frame); values a_s, a_h, rho, phi",
+    )
 
     # measured girdle kinematics -> rhythm, and the contact bands of the ribcage constraint
     trials = {t: trial_angles(models[SUBJECT], data / "rmr_ik" / f"{t}.mot") for t in FIT_TRIALS + CHECK_TRIALS}
     coef, residuals = fit_rhythm(trials)
     measured = np.concatenate([trials[t][:, 2:] for t in FIT_TRIALS])
-    levels = np.array([ellipsoid_level(chain_points(g, a, ("superior_angle", "ai")) / LT, rib_centre, rib_axes, rib_radii)
-                       for a in measured])
-    g["ribcage_centre"] = record("ribcage_centre", rib_centre, "thorax length", SOURCE_CITATION[SETH],
-                                 "centre of the scapulothoracic joint's ellipsoid, ISB thorax frame")
-    g["ribcage_axes"] = record("ribcage_axes", rib_axes.T.ravel(), "1", SOURCE_CITATION[SETH],
-                               "its axes (rows), ISB thorax frame")
+    levels = np.array(
+        [
+            ellipsoid_level(chain_points(g, a, ("superior_angle", "ai")) / LT, rib_centre, rib_axes, rib_radii)
+            for a in measured
+        ]
+    )
+    g["ribcage_centre"] = record(
+        "ribcage_centre",
+        rib_centre,
+        "thorax length",
+        SOURCE_CITATION[SETH],
+        "centre of the scapulothoracic joint's ellipsoid, ISB thorax frame",
+    )
+    g["ribcage_axes"] = record(
+        "ribcage_axes", rib_axes.T.ravel(), "1", SOURCE_CITATION[SETH], "its axes (rows), ISB thorax frame"
+    )
     g["ribcage_radii"] = record("ribcage_radii", rib_radii, "thorax length", SOURCE_CITATION[SETH], "its radii")
-    g["contact_level"] = record("contact_level", np.column_stack([levels.min(axis=0), levels.max(axis=0)]), "1",
-                                SOURCE_CITATION[SETH] + "; " + SOURCE_CITATION[SUBJECT],
-                                "lowest and highest level (1 = on the ellipsoid) of the superior, inferior angle "
-                                "in the measured fit trials through the model's girdle chain: the ribcage surface "
-                                "of each angle is the ellipsoid scaled by its lowest level, and the constraint "
-                                "keeps each angle between the two")
+    g["contact_level"] = record(
+        "contact_level",
+        np.column_stack([levels.min(axis=0), levels.max(axis=0)]),
+        "1",
+        SOURCE_CITATION[SETH] + "; " + SOURCE_CITATION[SUBJECT],
+        "lowest and highest level (1 = on the ellipsoid) of the superior, inferior angle "
+        "in the measured fit trials through the model's girdle chain: the ribcage surface "
+        "of each angle is the ellipsoid scaled by its lowest level, and the constraint "
+        "keeps each angle between the two",
+    )
     g["rhythm"] = coef
 
     # ligaments (ESTIMATES from landmarks: the coracoid point above, the greater tubercle = supraspinatus insertion)
@@ -638,15 +867,33 @@ def author(data: pathlib.Path) -> dict:
     greater_tubercle = sum(st.weight * st.points[-1] for st in supra.strands)
     LC = seth.length["clavicle"]
     g["ligaments"] = [
-        ("coracohumeral", ("scapula", "humerus"), (g["coracoid"], greater_tubercle),
-         "ESTIMATE: coracoid (pectoralis minor insertion) -> greater tubercle (supraspinatus insertion)"),
-        ("conoid", ("scapula", "clavicle"), (g["coracoid"], np.array([-0.01 / LC, -0.008 / LC, 0.77])),
-         "ESTIMATE: coracoid -> conoid tubercle, 77 % along SC-AC, 1 cm behind and 0.8 cm below the clavicle axis"),
-        ("trapezoid", ("scapula", "clavicle"), (g["coracoid"], np.array([0.0, -0.008 / LC, 0.85])),
-         "ESTIMATE: coracoid -> trapezoid line, 85 % along SC-AC, 0.8 cm below the clavicle axis"),
+        (
+            "coracohumeral",
+            ("scapula", "humerus"),
+            (g["coracoid"], greater_tubercle),
+            "ESTIMATE: coracoid (pectoralis minor insertion) -> greater tubercle (supraspinatus insertion)",
+        ),
+        (
+            "conoid",
+            ("scapula", "clavicle"),
+            (g["coracoid"], np.array([-0.01 / LC, -0.008 / LC, 0.77])),
+            "ESTIMATE: coracoid -> conoid tubercle, 77 % along SC-AC, 1 cm behind and 0.8 cm below the clavicle axis",
+        ),
+        (
+            "trapezoid",
+            ("scapula", "clavicle"),
+            (g["coracoid"], np.array([0.0, -0.008 / LC, 0.85])),
+            "ESTIMATE: coracoid -> trapezoid line, 85 % along SC-AC, 0.8 cm below the clavicle axis",
+        ),
     ]
-    return {"g": g, "elements": elements, "obstacles": obstacles, "params": params, "residuals": residuals,
-            "trials": trials}
+    return {
+        "g": g,
+        "elements": elements,
+        "obstacles": obstacles,
+        "params": params,
+        "residuals": residuals,
+        "trials": trials,
+    }
 
 
 def _c_array(v, fmt="{:.10g}") -> str:
@@ -660,18 +907,33 @@ def emit_c(result: dict) -> str:
     g, elements, obstacles = result["g"], result["elements"], result["obstacles"]
     body = {b: f"SM_BODY_{b.upper()}" for b in BODIES}
     strands = [(i, st) for i, e in enumerate(elements) for st in e.strands]
-    if (len(strands) > MAXSTRAND or len(obstacles) > MAXOBSTACLE or max(len(st.points) for _, st in strands) > MAXPOINT
-            or max(len(st.wraps) for _, st in strands) > MAXWRAP):
+    if (
+        len(strands) > MAXSTRAND
+        or len(obstacles) > MAXOBSTACLE
+        or max(len(st.points) for _, st in strands) > MAXPOINT
+        or max(len(st.wraps) for _, st in strands) > MAXWRAP
+    ):
         raise ValueError("the geometry exceeds the table sizes of sm_internal.h")
-    lines = ["/* geometry_tables.c - GENERATED by `python -m shoulder_fmu.authoring.geometry` from data/. Do not edit.",
-             " * Sources and reasoning of every number: docs/geometry.md, shoulder_fmu/data/geometry_*.csv.",
-             " * Lengths are fractions of the segment reference length named in sm_geometry.h. */",
-             '#include "sm_geometry.h"', "", "static const sm_geometry_table TABLE = {"]
+    lines = [
+        "/* geometry_tables.c - GENERATED by `python -m shoulder_fmu.authoring.geometry` from data/. Do not edit.",
+        " * Sources and reasoning of every number: docs/geometry.md, shoulder_fmu/data/geometry_*.csv.",
+        " * Lengths are fractions of the segment reference length named in sm_geometry.h. */",
+        '#include "sm_geometry.h"',
+        "",
+        "static const sm_geometry_table TABLE = {",
+    ]
     field = lambda name, v: lines.append(f"    .{name} = {_c_array(v)},")  # noqa: E731
     field("girdle_length_over_stature", g["stature_ratio"])
     for name in ("sc", "ac_clavicle", "ac_scapula", "gh_scapula", "superior_angle"):
-        field({"sc": "sc_in_thorax", "ac_clavicle": "ac_in_clavicle", "ac_scapula": "ac_in_scapula",
-               "gh_scapula": "gh_in_scapula"}.get(name, name), g[name])
+        field(
+            {
+                "sc": "sc_in_thorax",
+                "ac_clavicle": "ac_in_clavicle",
+                "ac_scapula": "ac_in_scapula",
+                "gh_scapula": "gh_in_scapula",
+            }.get(name, name),
+            g[name],
+        )
     field("inferior_angle", g["ai"])
     field("glenoid_centre", g["glenoid_centre"])
     field("glenoid_axes", np.asarray(g["glenoid_axes"]).reshape(3, 3))
@@ -689,24 +951,30 @@ def emit_c(result: dict) -> str:
     lines.append("    },")
     lines.append("    .muscle = {")
     for e in elements:
-        lines.append(f'        {{"{e.name}", {{{body[e.body[0]]}, {body[e.body[1]]}}}, '
-                     f"{e.max_force / SOURCE_SPECIFIC_TENSION:.10g}}},")
+        lines.append(
+            f'        {{"{e.name}", {{{body[e.body[0]]}, {body[e.body[1]]}}}, '
+            f"{e.max_force / SOURCE_SPECIFIC_TENSION:.10g}}},"
+        )
     lines.append("    },")
     lines.append(f"    .nobstacle = {len(obstacles)},")
     lines.append(f"    .nstrand = {len(strands)},")
     lines.append("    .obstacle = {")
     for o in obstacles:
-        lines.append(f'        {{"{o.name}", SM_OBSTACLE_{o.kind.upper()}, {body[o.body]}, {_c_array(o.centre)}, '
-                     f"{_c_array(o.axes)}, {_c_array(o.size)}}},")
+        lines.append(
+            f'        {{"{o.name}", SM_OBSTACLE_{o.kind.upper()}, {body[o.body]}, {_c_array(o.centre)}, '
+            f"{_c_array(o.axes)}, {_c_array(o.size)}}},"
+        )
     lines.append("    },")
     lines.append("    .strand = {")
     for i, st in strands:
         ints = lambda v: "{" + ", ".join(str(int(x)) for x in v) + "}"  # noqa: E731
         w = st.wraps
-        lines.append(f"        {{{i}, {st.weight:.10g}, {len(st.points)}, {{{', '.join(body[b] for b in st.bodies)}}}, "
-                     f"{_c_array(st.points)}, {_c_array(st.slopes)}, {len(w)}, {ints([x[0] for x in w] or [0])}, "
-                     f"{ints([x[1] for x in w] or [0])}, {ints([x[2] for x in w] or [0])}, "
-                     f"{_c_array([x[3] for x in w] or [np.zeros(3)])}}},")
+        lines.append(
+            f"        {{{i}, {st.weight:.10g}, {len(st.points)}, {{{', '.join(body[b] for b in st.bodies)}}}, "
+            f"{_c_array(st.points)}, {_c_array(st.slopes)}, {len(w)}, {ints([x[0] for x in w] or [0])}, "
+            f"{ints([x[1] for x in w] or [0])}, {ints([x[2] for x in w] or [0])}, "
+            f"{_c_array([x[3] for x in w] or [np.zeros(3)])}}},"
+        )
     lines += ["    },", "};", "", "const sm_geometry_table* sm_geometry_table_get(void) { return &TABLE; }", ""]
     return "\n".join(lines)
 
@@ -723,84 +991,156 @@ def muscle_rows(result: dict) -> list[dict]:
     obstacles = result["obstacles"]
     for i, e in enumerate(result["elements"]):
         for k, st in enumerate(e.strands):
-            wraps = [f"{obstacles[o].name} (segment {a + 1}" + (f"-{b + 1})" if b > a else ")")
-                     for o, a, b, _ in st.wraps]
-            rows.append({
-                "index": i, "element": e.name, "strand": k, "weight": f"{st.weight:.4f}",
-                "origin_segment": e.body[0], "insertion_segment": e.body[1],
-                "points": " | ".join(f"{b} " + " ".join(f"{v:.5f}" for v in p) +
-                                     (" + angle x " + " ".join(f"{v:.5f}" for v in sl) if np.any(sl) else "")
-                                     for b, p, sl in zip(st.bodies, st.points, st.slopes)),
-                "wraps": "; ".join(wraps) or "none",
-                "max_isometric_force_N": f"{st.max_force:.1f}",
-                "pcsa_cm2": f"{e.max_force / SOURCE_SPECIFIC_TENSION * 1e4:.3f}",
-                "source": SOURCE_CITATION.get(e.source, "ESTIMATE"), "source_elements": st.description,
-                "how": e.note,
-            })
+            wraps = [
+                f"{obstacles[o].name} (segment {a + 1}" + (f"-{b + 1})" if b > a else ")") for o, a, b, _ in st.wraps
+            ]
+            rows.append(
+                {
+                    "index": i,
+                    "element": e.name,
+                    "strand": k,
+                    "weight": f"{st.weight:.4f}",
+                    "origin_segment": e.body[0],
+                    "insertion_segment": e.body[1],
+                    "points": " | ".join(
+                        f"{b} "
+                        + " ".join(f"{v:.5f}" for v in p)
+                        + (" + angle x " + " ".join(f"{v:.5f}" for v in sl) if np.any(sl) else "")
+                        for b, p, sl in zip(st.bodies, st.points, st.slopes)
+                    ),
+                    "wraps": "; ".join(wraps) or "none",
+                    "max_isometric_force_N": f"{st.max_force:.1f}",
+                    "pcsa_cm2": f"{e.max_force / SOURCE_SPECIFIC_TENSION * 1e4:.3f}",
+                    "source": SOURCE_CITATION.get(e.source, "ESTIMATE"),
+                    "source_elements": st.description,
+                    "how": e.note,
+                }
+            )
     return rows
 
 
 def obstacle_rows(result: dict) -> list[dict]:
-    return [{"index": k, "obstacle": o.name, "kind": o.kind, "segment": o.body,
-             "centre": " ".join(f"{v:.5f}" for v in o.centre), "axes": " ".join(f"{v:.5f}" for v in o.axes.ravel()),
-             "size": " ".join(f"{v:.5f}" for v in o.size), "quadrant": o.quadrant}
-            for k, o in enumerate(result["obstacles"])]
+    return [
+        {
+            "index": k,
+            "obstacle": o.name,
+            "kind": o.kind,
+            "segment": o.body,
+            "centre": " ".join(f"{v:.5f}" for v in o.centre),
+            "axes": " ".join(f"{v:.5f}" for v in o.axes.ravel()),
+            "size": " ".join(f"{v:.5f}" for v in o.size),
+            "quadrant": o.quadrant,
+        }
+        for k, o in enumerate(result["obstacles"])
+    ]
 
 
 def rhythm_rows(result: dict) -> list[dict]:
     coef = result["g"]["rhythm"]
-    rows = [{"kind": "coefficient", "angle": a, "trial": "", "role": "",
-             **{f"c_{r}": f"{coef[k, j]:.8f}" for j, r in enumerate(RHYTHM_REGRESSORS)},
-             "rms_deg": "", "max_abs_deg": "", "frames": "", "elevation_range_deg": ""}
-            for k, a in enumerate(RHYTHM_ANGLES)]
+    rows = [
+        {
+            "kind": "coefficient",
+            "angle": a,
+            "trial": "",
+            "role": "",
+            **{f"c_{r}": f"{coef[k, j]:.8f}" for j, r in enumerate(RHYTHM_REGRESSORS)},
+            "rms_deg": "",
+            "max_abs_deg": "",
+            "frames": "",
+            "elevation_range_deg": "",
+        }
+        for k, a in enumerate(RHYTHM_ANGLES)
+    ]
     for r in result["residuals"]:
-        rows.append({"kind": "residual", "angle": r["angle"], "trial": r["trial"], "role": r["role"],
-                     **{f"c_{x}": "" for x in RHYTHM_REGRESSORS}, "rms_deg": f"{r['rms_deg']:.2f}",
-                     "max_abs_deg": f"{r['max_abs_deg']:.2f}", "frames": r["frames"],
-                     "elevation_range_deg": r["elevation_range_deg"]})
+        rows.append(
+            {
+                "kind": "residual",
+                "angle": r["angle"],
+                "trial": r["trial"],
+                "role": r["role"],
+                **{f"c_{x}": "" for x in RHYTHM_REGRESSORS},
+                "rms_deg": f"{r['rms_deg']:.2f}",
+                "max_abs_deg": f"{r['max_abs_deg']:.2f}",
+                "frames": r["frames"],
+                "elevation_range_deg": r["elevation_range_deg"],
+            }
+        )
     return rows
 
 
 def emit_markdown(result: dict) -> str:
-    out = ["# Geometry provenance (generated)", "",
-           "Generated by `python -m shoulder_fmu.authoring.geometry`; do not edit. The method is in "
-           "[geometry.md](geometry.md). Positions: ISB segment frames, fractions of the segment's reference length.",
-           "", "## Muscle elements", "",
-           "One row per strand (a merged element has one per source element; its tension is shared by the weights).",
-           "", "| # | element | strand (weight) | origin → insertion | path points | wraps (segment) | F_max (N) | "
-           "PCSA (cm²) | source | source elements | how |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    out = [
+        "# Geometry provenance (generated)",
+        "",
+        "Generated by `python -m shoulder_fmu.authoring.geometry`; do not edit. The method is in "
+        "[geometry.md](geometry.md). Positions: ISB segment frames, fractions of the segment's reference length.",
+        "",
+        "## Muscle elements",
+        "",
+        "One row per strand (a merged element has one per source element; its tension is shared by the weights).",
+        "",
+        "| # | element | strand (weight) | origin → insertion | path points | wraps (segment) | F_max (N) | "
+        "PCSA (cm²) | source | source elements | how |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in muscle_rows(result):
-        out.append(f"| {r['index']} | {r['element']} | {r['strand']} ({r['weight']}) | {r['origin_segment']} → "
-                   f"{r['insertion_segment']} | {r['points']} | {r['wraps']} | {r['max_isometric_force_N']} | "
-                   f"{r['pcsa_cm2']} | {r['source']} | {r['source_elements']} | {r['how']} |")
-    out += ["", "## Wrap obstacles", "", "Centre and size: fractions of the segment's reference length; axes: rows, "
-            "ISB segment frame (a cylinder's axis is its z).", "",
-            "| # | obstacle | kind | segment | centre | axes | size | side (source quadrant) |",
-            "|---|---|---|---|---|---|---|---|"]
+        out.append(
+            f"| {r['index']} | {r['element']} | {r['strand']} ({r['weight']}) | {r['origin_segment']} → "
+            f"{r['insertion_segment']} | {r['points']} | {r['wraps']} | {r['max_isometric_force_N']} | "
+            f"{r['pcsa_cm2']} | {r['source']} | {r['source_elements']} | {r['how']} |"
+        )
+    out += [
+        "",
+        "## Wrap obstacles",
+        "",
+        "Centre and size: fractions of the segment's reference length; axes: rows, "
+        "ISB segment frame (a cylinder's axis is its z).",
+        "",
+        "| # | obstacle | kind | segment | centre | axes | size | side (source quadrant) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for r in obstacle_rows(result):
-        out.append(f"| {r['index']} | {r['obstacle']} | {r['kind']} | {r['segment']} | {r['centre']} | {r['axes']} | "
-                   f"{r['size']} | {r['quadrant']} |")
+        out.append(
+            f"| {r['index']} | {r['obstacle']} | {r['kind']} | {r['segment']} | {r['centre']} | {r['axes']} | "
+            f"{r['size']} | {r['quadrant']} |"
+        )
     out += ["", "## Other parameters", "", "| parameter | value | unit | source | how |", "|---|---|---|---|---|"]
     for p in result["params"]:
         out.append(f"| {p['parameter']} | {p['value']} | {p['unit']} | {p['source']} | {p['how']} |")
     for name, bodies, points, how in result["g"]["ligaments"]:
-        out.append(f"| ligament {name} ({bodies[0]} → {bodies[1]}) | {' '.join(f'{v:.4f}' for v in np.ravel(points))} | "
-                   f"segment lengths | ESTIMATE | {how} |")
-    out += ["", "## Shoulder rhythm", "", "angle = Σ c_k · regressor_k, angles in rad, p = plane of elevation, "
-            "e = elevation (rad). Fit on " + ", ".join(FIT_TRIALS) + "; held out: " + ", ".join(CHECK_TRIALS) + ".", "",
-            "| angle | " + " | ".join(RHYTHM_REGRESSORS) + " |", "|---|" + "---|" * len(RHYTHM_REGRESSORS)]
+        out.append(
+            f"| ligament {name} ({bodies[0]} → {bodies[1]}) | {' '.join(f'{v:.4f}' for v in np.ravel(points))} | "
+            f"segment lengths | ESTIMATE | {how} |"
+        )
+    out += [
+        "",
+        "## Shoulder rhythm",
+        "",
+        "angle = Σ c_k · regressor_k, angles in rad, p = plane of elevation, "
+        "e = elevation (rad). Fit on " + ", ".join(FIT_TRIALS) + "; held out: " + ", ".join(CHECK_TRIALS) + ".",
+        "",
+        "| angle | " + " | ".join(RHYTHM_REGRESSORS) + " |",
+        "|---|" + "---|" * len(RHYTHM_REGRESSORS),
+    ]
     coef = result["g"]["rhythm"]
     for k, a in enumerate(RHYTHM_ANGLES):
         out.append(f"| {a} | " + " | ".join(f"{c:.5f}" for c in coef[k]) + " |")
-    out += ["", "Residuals (measured − rhythm), degrees, RMS / max |·|:", "",
-            "| trial | role | elevation range (deg) | " + " | ".join(RHYTHM_ANGLES) + " |",
-            "|---|---|---|" + "---|" * len(RHYTHM_ANGLES)]
+    out += [
+        "",
+        "Residuals (measured − rhythm), degrees, RMS / max |·|:",
+        "",
+        "| trial | role | elevation range (deg) | " + " | ".join(RHYTHM_ANGLES) + " |",
+        "|---|---|---|" + "---|" * len(RHYTHM_ANGLES),
+    ]
     by_trial: dict[str, list] = {}
     for r in result["residuals"]:
         by_trial.setdefault(r["trial"], []).append(r)
     for t, rs in by_trial.items():
-        out.append(f"| {t} | {rs[0]['role']} | {rs[0]['elevation_range_deg']} | " +
-                   " | ".join(f"{r['rms_deg']:.1f} / {r['max_abs_deg']:.1f}" for r in rs) + " |")
+        out.append(
+            f"| {t} | {rs[0]['role']} | {rs[0]['elevation_range_deg']} | "
+            + " | ".join(f"{r['rms_deg']:.1f} / {r['max_abs_deg']:.1f}" for r in rs)
+            + " |"
+        )
     return "\n".join(out) + "\n"
 
 
@@ -846,8 +1186,10 @@ def main(argv=None) -> None:
     (repo / "docs/geometry_provenance.md").write_text(emit_markdown(result))
     plot_rhythm(result, repo / "docs/rhythm_fit.png")
     held = [r for r in result["residuals"] if r["role"] == "held out"]
-    print(f"wrote geometry_tables.c and provenance tables; held-out rhythm RMS residual "
-          f"{max(r['rms_deg'] for r in held):.1f} deg at most")
+    print(
+        f"wrote geometry_tables.c and provenance tables; held-out rhythm RMS residual "
+        f"{max(r['rms_deg'] for r in held):.1f} deg at most"
+    )
 
 
 if __name__ == "__main__":

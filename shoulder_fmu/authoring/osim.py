@@ -42,13 +42,13 @@ class Transform:
     p: np.ndarray
 
     @staticmethod
-    def identity() -> "Transform":
+    def identity() -> Transform:
         return Transform(np.eye(3), np.zeros(3))
 
-    def __matmul__(self, other: "Transform") -> "Transform":
+    def __matmul__(self, other: Transform) -> Transform:
         return Transform(self.R @ other.R, self.R @ other.p + self.p)
 
-    def inverse(self) -> "Transform":
+    def inverse(self) -> Transform:
         return Transform(self.R.T, -self.R.T @ self.p)
 
     def apply(self, point) -> np.ndarray:
@@ -83,7 +83,7 @@ class Joint:
     parent_body: str
     child_body: str
     parent_offset: Transform  # joint frame F in the parent body
-    child_offset: Transform   # joint frame M in the child body
+    child_offset: Transform  # joint frame M in the child body
     coordinates: list[str]
     rotations: list[TransformAxis]
     translations: list[TransformAxis]
@@ -158,8 +158,10 @@ def _offset_frames(joint_el) -> dict[str, tuple[str, Transform]]:
     frames = {}
     for f in joint_el.find("frames"):
         parent = f.findtext("socket_parent").strip().split("/")[-1]
-        frames[f.get("name")] = (parent, Transform(body_fixed_xyz(_floats(f.findtext("orientation"))),
-                                                   _floats(f.findtext("translation"))))
+        frames[f.get("name")] = (
+            parent,
+            Transform(body_fixed_xyz(_floats(f.findtext("orientation"))), _floats(f.findtext("translation"))),
+        )
     return frames
 
 
@@ -187,10 +189,15 @@ class Model:
                         size = np.r_[_floats(w.findtext("radius")), _floats(w.findtext("length"))]
                     else:
                         size = _floats(w.findtext("radius" if kind == "sphere" else "dimensions"))
-                    self.wraps[w.get("name")] = WrapObject(w.get("name"), body.get("name"), kind,
-                                                           body_fixed_xyz(_floats(w.findtext("xyz_body_rotation"))),
-                                                           _floats(w.findtext("translation")), size,
-                                                           (w.findtext("quadrant") or "all").strip())
+                    self.wraps[w.get("name")] = WrapObject(
+                        w.get("name"),
+                        body.get("name"),
+                        kind,
+                        body_fixed_xyz(_floats(w.findtext("xyz_body_rotation"))),
+                        _floats(w.findtext("translation")),
+                        size,
+                        (w.findtext("quadrant") or "all").strip(),
+                    )
         for j in root.find("JointSet/objects"):
             frames = _offset_frames(j)
             parent_body, parent_offset = frames[j.findtext("socket_parent_frame").strip()]
@@ -203,11 +210,21 @@ class Model:
             st = j.find("SpatialTransform")
             if st is not None:
                 for ta in st:
-                    axis = TransformAxis((ta.findtext("coordinates") or "").strip() or None,
-                                         _floats(ta.findtext("axis")), _function(ta))
+                    axis = TransformAxis(
+                        (ta.findtext("coordinates") or "").strip() or None, _floats(ta.findtext("axis")), _function(ta)
+                    )
                     (rotations if ta.get("name").startswith("rotation") else translations).append(axis)
-            joint = Joint(j.get("name"), j.tag, parent_body, child_body, parent_offset, child_offset, coords,
-                          rotations, translations)
+            joint = Joint(
+                j.get("name"),
+                j.tag,
+                parent_body,
+                child_body,
+                parent_offset,
+                child_offset,
+                coords,
+                rotations,
+                translations,
+            )
             if j.tag == "ScapulothoracicJoint":
                 joint.ellipsoid_radii = _floats(j.findtext("thoracic_ellipsoid_radii_x_y_z"))
                 joint.winging_origin = _floats(j.findtext("scapula_winging_axis_origin"))
@@ -217,8 +234,10 @@ class Model:
             self.joints[joint.name] = joint
         markers = root.find("MarkerSet/objects")
         for mk in markers if markers is not None else []:
-            self.markers[mk.get("name")] = (mk.findtext("socket_parent_frame").strip().split("/")[-1],
-                                            _floats(mk.findtext("location")))
+            self.markers[mk.get("name")] = (
+                mk.findtext("socket_parent_frame").strip().split("/")[-1],
+                _floats(mk.findtext("location")),
+            )
         for force in root.find("ForceSet/objects"):
             path = force.find("GeometryPath")
             if path is None:
@@ -237,18 +256,24 @@ class Model:
                     points.append(PathPoint(pp.get("name"), body, None, coordinates.pop(), motion))
                 else:
                     points.append(PathPoint(pp.get("name"), body, _floats(pp.findtext("location"))))
-            wraps = [PathWrap(w.findtext("wrap_object").strip(),
-                              tuple(int(v) for v in (w.findtext("range") or "-1 -1").split()))
-                     for w in path.iter("PathWrap")]
-            self.muscles[force.get("name")] = Muscle(force.get("name"), float(force.findtext("max_isometric_force")),
-                                                     points, wraps)
+            wraps = [
+                PathWrap(
+                    w.findtext("wrap_object").strip(), tuple(int(v) for v in (w.findtext("range") or "-1 -1").split())
+                )
+                for w in path.iter("PathWrap")
+            ]
+            self.muscles[force.get("name")] = Muscle(
+                force.get("name"), float(force.findtext("max_isometric_force")), points, wraps
+            )
         cset = root.find("ConstraintSet/objects")
         for c in cset if cset is not None else []:
             if c.tag == "PointConstraint":
-                self.constraints[c.get("name")] = (c.findtext("socket_body_1").strip().split("/")[-1],
-                                                   _floats(c.findtext("location_body_1")),
-                                                   c.findtext("socket_body_2").strip().split("/")[-1],
-                                                   _floats(c.findtext("location_body_2")))
+                self.constraints[c.get("name")] = (
+                    c.findtext("socket_body_1").strip().split("/")[-1],
+                    _floats(c.findtext("location_body_1")),
+                    c.findtext("socket_body_2").strip().split("/")[-1],
+                    _floats(c.findtext("location_body_2")),
+                )
 
     def joint_transform(self, joint: Joint, q: dict[str, float]) -> Transform:
         """X_FM: the pose of the joint's child frame M in its parent frame F."""

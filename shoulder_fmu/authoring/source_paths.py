@@ -56,8 +56,17 @@ GIRDLE_AXES = ("sc_x", "sc_y", "sc_z", "ac_x", "ac_y", "ac_z")
 #: taken: "gh" (GH three axes and the elbow) or "elbow" (the elbow only: the source's proximal bodies are not
 #: placed on the core's girdle)
 SOURCES = {
-    authoring.SETH: ({"thorax": "thorax", "clavicle": "clavicle", "scapula": "scapula", "humerus": "humerus",
-                      "ulna": "forearm", "radius": "forearm"}, "gh"),
+    authoring.SETH: (
+        {
+            "thorax": "thorax",
+            "clavicle": "clavicle",
+            "scapula": "scapula",
+            "humerus": "humerus",
+            "ulna": "forearm",
+            "radius": "forearm",
+        },
+        "gh",
+    ),
     authoring.ARM26: ({"base": "humerus", "r_humerus": "humerus", "r_ulna_radius_hand": "forearm"}, "elbow"),
     authoring.DAS: ({"humerus_r": "humerus", "ulna_r": "forearm", "radius_r": "forearm"}, "elbow"),
 }
@@ -66,8 +75,13 @@ ELBOW_CROSSING_SETH = ("BIC_long", "BIC_brevis", "TRIlong")
 
 
 def grid() -> pd.DataFrame:
-    rows = [dict(plane_deg=p, elevation_deg=e, axial_deg=a, elbow_deg=f)
-            for f in ELBOW_FLEXIONS for p in PLANES for e in ELEVATIONS for a in AXIAL_ROTATIONS]
+    rows = [
+        dict(plane_deg=p, elevation_deg=e, axial_deg=a, elbow_deg=f)
+        for f in ELBOW_FLEXIONS
+        for p in PLANES
+        for e in ELEVATIONS
+        for a in AXIAL_ROTATIONS
+    ]
     return pd.DataFrame(rows).rename_axis("posture").reset_index()
 
 
@@ -79,8 +93,12 @@ def core_geometry(postures: pd.DataFrame, stature: float):
     model = ShoulderModel(Subject(stature, 80.0, "male"), Options(dynamics=False))
     x = np.zeros((len(postures), nat.NINPUT_DOUBLES))
     names = [r["name"] for r in nat.INPUTS]
-    for column, name in (("plane_deg", "shoulder_plane_of_elevation"), ("elevation_deg", "shoulder_elevation"),
-                         ("axial_deg", "shoulder_axial_rotation"), ("elbow_deg", "elbow_flexion")):
+    for column, name in (
+        ("plane_deg", "shoulder_plane_of_elevation"),
+        ("elevation_deg", "shoulder_elevation"),
+        ("axial_deg", "shoulder_axial_rotation"),
+        ("elbow_deg", "elbow_flexion"),
+    ):
         x[:, names.index(name)] = np.radians(postures[column].to_numpy())
     _, status, g = model.run_geometry(x)
     if np.any(status >= nat.DISCARD):
@@ -161,8 +179,15 @@ def quiet_opensim():
 class PosableModel:
     """A source model whose bodies hang on free joints from ground, placed per posture; its muscles unchanged."""
 
-    def __init__(self, path: pathlib.Path, bodies: list[str], muscles: list[str], scale: dict[str, float],
-                 moving_coordinate: tuple[str, str] | None, tmp: pathlib.Path):
+    def __init__(
+        self,
+        path: pathlib.Path,
+        bodies: list[str],
+        muscles: list[str],
+        scale: dict[str, float],
+        moving_coordinate: tuple[str, str] | None,
+        tmp: pathlib.Path,
+    ):
         osim = self.osim = quiet_opensim()
         scaled = tmp / f"scaled_{path.name}"
         scaled.write_text(_scaled_xml(path, scale))
@@ -176,8 +201,9 @@ class PosableModel:
             body.setInertia(osim.Inertia(0.01))
             model.addBody(body)
             # coordinates: body-fixed X-Y-Z rotations, then the translation in the parent (ground-fixed) frame
-            joint = osim.FreeJoint(f"free_{name}", model.getGround(), osim.Vec3(0), osim.Vec3(0), body,
-                                   osim.Vec3(0), osim.Vec3(0))
+            joint = osim.FreeJoint(
+                f"free_{name}", model.getGround(), osim.Vec3(0), osim.Vec3(0), body, osim.Vec3(0), osim.Vec3(0)
+            )
             model.addJoint(joint)
             self.joints[name] = joint
         if moving_coordinate:
@@ -185,8 +211,9 @@ class PosableModel:
             joint_name, coordinate = moving_coordinate
             driver = osim.Body("moving_point_driver", 1e-6, osim.Vec3(0), osim.Inertia(1e-9))
             model.addBody(driver)
-            pin = osim.PinJoint(joint_name, model.getGround(), osim.Vec3(0), osim.Vec3(0), driver, osim.Vec3(0),
-                                osim.Vec3(0))
+            pin = osim.PinJoint(
+                joint_name, model.getGround(), osim.Vec3(0), osim.Vec3(0), driver, osim.Vec3(0), osim.Vec3(0)
+            )
             pin.updCoordinate().setName(coordinate)
             model.addJoint(pin)
         for name in muscles:
@@ -210,12 +237,17 @@ class PosableModel:
         for m in self.muscles:
             path = self.model.getMuscles().get(m).getGeometryPath().getCurrentPath(self.state)
             points = [path.get(j) for j in range(path.getSize())]
-            out.append((np.array([[p.getLocationInGround(self.state).get(k) for k in range(3)] for p in points]),
-                        [segment[p.getParentFrame().getName()] for p in points]))
+            out.append(
+                (
+                    np.array([[p.getLocationInGround(self.state).get(k) for k in range(3)] for p in points]),
+                    [segment[p.getParentFrame().getName()] for p in points],
+                )
+            )
         return out
 
-    def lengths(self, moved: dict[str, tuple[np.ndarray, np.ndarray]] | None = None,
-                moving_value: float | None = None) -> np.ndarray:
+    def lengths(
+        self, moved: dict[str, tuple[np.ndarray, np.ndarray]] | None = None, moving_value: float | None = None
+    ) -> np.ndarray:
         """Path lengths with some bodies moved to new poses (R, p) from where ``place`` put them."""
         for name, joint in self.joints.items():
             R0, p0 = self.base[name]
@@ -243,8 +275,9 @@ def _rotation(axis: np.ndarray, angle: float) -> np.ndarray:
     return axis_rotation(axis, angle)
 
 
-def glenohumeral_elevation(model: Model, scapula: tuple[np.ndarray, np.ndarray],
-                           humerus: tuple[np.ndarray, np.ndarray]) -> float:
+def glenohumeral_elevation(
+    model: Model, scapula: tuple[np.ndarray, np.ndarray], humerus: tuple[np.ndarray, np.ndarray]
+) -> float:
     """The thoracoscapular model's shoulder_elv for body orientations: R_FM = Ry(plane) R_-x(elv) R_a3(axial), so
     the child's third axis seen in the parent frame has y component a3_y cos(elv) + a3_z sin(elv); the branch with
     elv above the axis's own tilt (the arm raised from the scapula)."""
@@ -259,8 +292,10 @@ def glenohumeral_elevation(model: Model, scapula: tuple[np.ndarray, np.ndarray],
 
 def compute(repo: pathlib.Path, tmp: pathlib.Path) -> tuple[pd.DataFrame, pd.DataFrame]:
     data = repo / "data"
-    params = {r["parameter"]: r["value"] for r in
-              pd.read_csv(repo / "shoulder_fmu/data/geometry_parameters.csv").to_dict("records")}
+    params = {
+        r["parameter"]: r["value"]
+        for r in pd.read_csv(repo / "shoulder_fmu/data/geometry_parameters.csv").to_dict("records")
+    }
     stature = float(params["source_stature"])
     postures = grid()
     g, segments = core_geometry(postures, stature)
@@ -268,25 +303,36 @@ def compute(repo: pathlib.Path, tmp: pathlib.Path) -> tuple[pd.DataFrame, pd.Dat
 
     body_index = {b: nat.BODIES.index(b) for b in ("thorax", "clavicle", "scapula", "humerus", "forearm")}
     models = {k: Model(data / k) for k in SOURCES}
-    rest = {authoring.SETH: models[authoring.SETH].body_poses({"elbow_flexion": 0.0, "pro_sup": 0.0}),
-            authoring.ARM26: models[authoring.ARM26].body_poses({"r_shoulder_elev": 0.0, "r_elbow_flex": 0.0}),
-            authoring.DAS: models[authoring.DAS].body_poses({"EL_x": 0.0, "PS_y": 0.0})}
+    rest = {
+        authoring.SETH: models[authoring.SETH].body_poses({"elbow_flexion": 0.0, "pro_sup": 0.0}),
+        authoring.ARM26: models[authoring.ARM26].body_poses({"r_shoulder_elev": 0.0, "r_elbow_flex": 0.0}),
+        authoring.DAS: models[authoring.DAS].body_poses({"EL_x": 0.0, "PS_y": 0.0}),
+    }
     seth_isb = authoring.seth_frames(models[authoring.SETH], rest[authoring.SETH])
-    isb = {authoring.SETH: seth_isb, authoring.ARM26: seth_isb,  # arm26's arm bodies are the Holzbaur frames
-           authoring.DAS: authoring.das_frames(models[authoring.DAS], rest[authoring.DAS])}
+    isb = {
+        authoring.SETH: seth_isb,
+        authoring.ARM26: seth_isb,  # arm26's arm bodies are the Holzbaur frames
+        authoring.DAS: authoring.das_frames(models[authoring.DAS], rest[authoring.DAS]),
+    }
     # arm26's bodies as the thoracoscapular bodies of the same frames (base: rigid with the humerus at rest)
     arm26_rest = {"r_humerus": rest[authoring.SETH]["humerus"], "r_ulna_radius_hand": rest[authoring.SETH]["ulna"]}
-    arm26_rest["base"] = rest[authoring.SETH]["humerus"] @ rest[authoring.ARM26]["r_humerus"].inverse() @ \
-        rest[authoring.ARM26]["base"]
-    core_length = {"thorax": None, "clavicle": None, "scapula": None,
-                   "humerus": float(segments.loc["upper_arm", "length_m"]),
-                   "forearm": float(segments.loc["forearm", "length_m"])}
+    arm26_rest["base"] = (
+        rest[authoring.SETH]["humerus"] @ rest[authoring.ARM26]["r_humerus"].inverse() @ rest[authoring.ARM26]["base"]
+    )
+    core_length = {
+        "thorax": None,
+        "clavicle": None,
+        "scapula": None,
+        "humerus": float(segments.loc["upper_arm", "length_m"]),
+        "forearm": float(segments.loc["forearm", "length_m"]),
+    }
 
     posable, scale = {}, {}
     for source, (bodies, _) in SOURCES.items():
-        muscles = (list(models[source].muscles) if source != authoring.DAS else list(DAS_MUSCLES))
-        scale[source] = {b: (core_length[seg] / isb[source].length[seg] if core_length[seg] else 1.0)
-                         for b, seg in bodies.items()}
+        muscles = list(models[source].muscles) if source != authoring.DAS else list(DAS_MUSCLES)
+        scale[source] = {
+            b: (core_length[seg] / isb[source].length[seg] if core_length[seg] else 1.0) for b, seg in bodies.items()
+        }
         moving = ("GlenoHumeral", "shoulder_elv") if source == authoring.SETH else None
         posable[source] = PosableModel(data / source, list(bodies), muscles, scale[source], moving, tmp)
 
@@ -308,8 +354,11 @@ def compute(repo: pathlib.Path, tmp: pathlib.Path) -> tuple[pd.DataFrame, pd.Dat
             pm = posable[source]
             pm.place(poses)
             seth = source == authoring.SETH
-            moving = (lambda P: glenohumeral_elevation(models[authoring.SETH], P["scapula"], P["humerus"])) \
-                if seth else (lambda P: None)
+            moving = (
+                (lambda P: glenohumeral_elevation(models[authoring.SETH], P["scapula"], P["humerus"]))
+                if seth
+                else (lambda P: None)
+            )
             base_elv = moving(poses)
             L0 = pm.lengths(None, base_elv)
             current = pm.current_paths(bodies)
@@ -322,8 +371,9 @@ def compute(repo: pathlib.Path, tmp: pathlib.Path) -> tuple[pd.DataFrame, pd.Dat
                 L = {}
                 for step in (STEP, -STEP, WIDE_STEP, -WIDE_STEP):
                     D = _rotation(axes[axis], step)
-                    moved = {b: (D @ R, centre + D @ (p - centre)) for b, (R, p) in poses.items()
-                             if bodies[b] in distal}
+                    moved = {
+                        b: (D @ R, centre + D @ (p - centre)) for b, (R, p) in poses.items() if bodies[b] in distal
+                    }
                     L[step] = pm.lengths(moved, moving({**poses, **moved}))
                 arms[axis] = -(L[STEP] - L[-STEP]) / (2 * STEP)
                 wide = -(L[WIDE_STEP] - L[-WIDE_STEP]) / (2 * WIDE_STEP)
@@ -332,15 +382,21 @@ def compute(repo: pathlib.Path, tmp: pathlib.Path) -> tuple[pd.DataFrame, pd.Dat
                 if seth and muscle not in ELBOW_CROSSING_SETH and posture.elbow_deg != ELBOW_FLEXIONS[0]:
                     continue
                 points, segments = current[j]
-                row = {"posture": int(posture.posture), "source": source.split("/")[0], "muscle": muscle,
-                       "length_m": L0[j], "chord_m": float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1))),
-                       "smooth": bool(smooth[j])}
+                row = {
+                    "posture": int(posture.posture),
+                    "source": source.split("/")[0],
+                    "muscle": muscle,
+                    "length_m": L0[j],
+                    "chord_m": float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1))),
+                    "smooth": bool(smooth[j]),
+                }
                 for axis in AXES + GIRDLE_AXES:
                     row[f"moment_arm_{axis}_m"] = arms[axis][j] if axis in arms else np.nan
                 for axis in AXES + GIRDLE_AXES:
                     centre, distal = turning(axis, rec)
-                    row[f"pull_arm_{axis}_m"] = pull_arm(points, segments, distal, centre, axes[axis]) \
-                        if axis in arms else np.nan
+                    row[f"pull_arm_{axis}_m"] = (
+                        pull_arm(points, segments, distal, centre, axes[axis]) if axis in arms else np.nan
+                    )
                 rows.append(row)
             if seth:
                 extra.append({"posture": int(posture.posture), "source_shoulder_elv_deg": np.degrees(base_elv)})
@@ -357,12 +413,18 @@ TABLE_BEGIN, TABLE_END = "<!-- source comparison: begin -->", "<!-- source compa
 
 def comparison_markdown(table: pd.DataFrame) -> str:
     """The per-element figures of ``compare`` as a markdown table."""
-    lines = [TABLE_BEGIN, "",
-             "| element | axis | source | postures compared (left out) | RMS (mm) | largest (mm) | same sign (postures "
-             "> 1 cm) | met |", "|---|---|---|---|---|---|---|---|"]
+    lines = [
+        TABLE_BEGIN,
+        "",
+        "| element | axis | source | postures compared (left out) | RMS (mm) | largest (mm) | same sign (postures "
+        "> 1 cm) | met |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for r in table.itertuples():
-        lines.append(f"| {r.element} | {r.axis} | {r.source} | {r.postures} ({r.left_out}) | {r.rms_mm:.2f} | "
-                     f"{r.max_mm:.1f} | {100 * r.same_sign:.0f} % ({r.signed_postures}) | {'yes' if r.met else 'NO'} |")
+        lines.append(
+            f"| {r.element} | {r.axis} | {r.source} | {r.postures} ({r.left_out}) | {r.rms_mm:.2f} | "
+            f"{r.max_mm:.1f} | {100 * r.same_sign:.0f} % ({r.signed_postures}) | {'yes' if r.met else 'NO'} |"
+        )
     return "\n".join(lines + ["", TABLE_END])
 
 
@@ -381,9 +443,11 @@ def main(argv=None) -> None:
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--repo", type=pathlib.Path, default=pathlib.Path.cwd(), help="repository root (default: .)")
-    parser.add_argument("--compare", action="store_true",
-                        help="only compare the core with the written reference and update docs/geometry.md "
-                             "(no OpenSim needed)")
+    parser.add_argument(
+        "--compare",
+        action="store_true",
+        help="only compare the core with the written reference and update docs/geometry.md (no OpenSim needed)",
+    )
     args = parser.parse_args(argv)
     repo = args.repo.resolve()
     if args.compare:
@@ -398,7 +462,6 @@ def main(argv=None) -> None:
     with gzip.open(out / "source_paths.csv.gz", "wt", newline="") as f:
         paths.to_csv(f, index=False, float_format="%.8g")
     print(f"wrote {len(postures)} postures and {len(paths)} source muscle rows to {out}")
-
 
 
 # ---- the comparison (no OpenSim: the core against the written reference) -----------------------------------
@@ -444,8 +507,10 @@ def compare(reference: pathlib.Path, elements) -> pd.DataFrame:
     girdle = np.degrees(g["girdle"])
     expected = postures[[f"{n}_deg" for n in nat.GIRDLE_ANGLES]].to_numpy()
     if np.abs(girdle - expected).max() > 1e-6:
-        raise ValueError("the core's girdle postures differ from the reference's: regenerate it "
-                         "(python -m shoulder_fmu.authoring.source_paths)")
+        raise ValueError(
+            "the core's girdle postures differ from the reference's: regenerate it "
+            "(python -m shoulder_fmu.authoring.source_paths)"
+        )
     side = {"sc": 1, "ac": 2, "gh": 3, "elbow": 4}  # the first body (SM_BODY_*) distal to each joint
     ends = {e.name: [nat.BODIES.index(b) for b in e.body] for e in elements}
     rows = []
@@ -454,8 +519,9 @@ def compare(reference: pathlib.Path, elements) -> pd.DataFrame:
         for group, parts in groups.items():
             tables = [paths[(paths.source == s) & (paths.muscle == m)].set_index("posture") for s, m, _ in parts]
             index = tables[0].index.to_numpy()
-            path_ok = np.all([(t.length_m >= t.chord_m - CHORD_TOLERANCE).to_numpy() & t.smooth.to_numpy()
-                              for t in tables], axis=0)
+            path_ok = np.all(
+                [(t.length_m >= t.chord_m - CHORD_TOLERANCE).to_numpy() & t.smooth.to_numpy() for t in tables], axis=0
+            )
             axes = ("elbow",) if group == "elbow" else ("elevation", "plane", "axial") + GIRDLE_AXES
             for axis in axes:
                 ref = sum(w * t[f"moment_arm_{axis}_m"].to_numpy() for (_, _, w), t in zip(parts, tables))
@@ -477,13 +543,21 @@ def compare(reference: pathlib.Path, elements) -> pd.DataFrame:
                 d = core - r
                 big = np.abs(r) > SIGN_THRESHOLD
                 sign = float(np.mean(np.sign(core[big]) == np.sign(r[big]))) if big.any() else 1.0
-                rms = float(np.sqrt(np.mean(d ** 2)))
-                rows.append({"element": name, "axis": axis, "postures": int(keep.sum()),
-                             "left_out": int(np.sum(np.isfinite(ref) & ~consistent)),
-                             "source": " + ".join(f"{s} {m}" for s, m, _ in parts),
-                             "rms_mm": 1e3 * rms, "max_mm": 1e3 * float(np.abs(d).max()),
-                             "signed_postures": int(big.sum()), "same_sign": sign,
-                             "met": rms <= TARGET_RMS and sign >= TARGET_SIGN})
+                rms = float(np.sqrt(np.mean(d**2)))
+                rows.append(
+                    {
+                        "element": name,
+                        "axis": axis,
+                        "postures": int(keep.sum()),
+                        "left_out": int(np.sum(np.isfinite(ref) & ~consistent)),
+                        "source": " + ".join(f"{s} {m}" for s, m, _ in parts),
+                        "rms_mm": 1e3 * rms,
+                        "max_mm": 1e3 * float(np.abs(d).max()),
+                        "signed_postures": int(big.sum()),
+                        "same_sign": sign,
+                        "met": rms <= TARGET_RMS and sign >= TARGET_SIGN,
+                    }
+                )
     return pd.DataFrame(rows)
 
 

@@ -26,7 +26,30 @@ from shoulder_fmu.batch.tasks import TASK_SUFFIXES, TaskSpec, collect_tasks, saf
 from shoulder_fmu.batch.worker import SUMMARY_COLUMNS, run_chunk, run_streamed, summarize
 from shoulder_fmu.errors import BatchError, WorkerError
 
-__all__ = ["INDEX_COLUMNS", "JOB_OPTIONS", "SUMMARY_COLUMNS", "TASK_SUFFIXES", "BatchError", "BatchResult", "JobFile",
-           "SubjectRun", "TaskSpec", "WorkerError", "collect_tasks", "parse_subjects", "read_finished", "read_job_file",
-           "read_results", "read_subjects_csv", "result_bytes", "result_path", "run_batch", "run_chunk", "run_streamed",
-           "safe_id", "subject_id", "summarize", "unique_runs"]
+__all__ = [
+    "INDEX_COLUMNS",
+    "JOB_OPTIONS",
+    "SUMMARY_COLUMNS",
+    "TASK_SUFFIXES",
+    "BatchError",
+    "BatchResult",
+    "JobFile",
+    "SubjectRun",
+    "TaskSpec",
+    "WorkerError",
+    "collect_tasks",
+    "parse_subjects",
+    "read_finished",
+    "read_job_file",
+    "read_results",
+    "read_subjects_csv",
+    "result_bytes",
+    "result_path",
+    "run_batch",
+    "run_chunk",
+    "run_streamed",
+    "safe_id",
+    "subject_id",
+    "summarize",
+    "unique_runs",
+]

@@ -144,8 +144,10 @@ class DaskExecutor:
         if not versions:
             raise BatchError(f"the Dask cluster at {self.client.scheduler.address} has no workers")
         if wrong:
-            raise BatchError(f"workers run shoulder_fmu {sorted(set(wrong.values()))}, this client "
-                             f"{shoulder_fmu.__version__}: install the same version everywhere")
+            raise BatchError(
+                f"workers run shoulder_fmu {sorted(set(wrong.values()))}, this client "
+                f"{shoulder_fmu.__version__}: install the same version everywhere"
+            )
         self.workers = len(versions)
 
     def submit(self, fn, *args):

@@ -23,9 +23,15 @@ class JobFile:
 
 
 #: Option names of a job file's [options] table -> Options fields (the CLI's long option names, '-' as '_').
-JOB_OPTIONS = {"side": "side", "static": "dynamics", "specific_tension": "specific_tension_N_per_cm2",
-               "stability_multiplier": "stability_multiplier", "filter_cutoff": "filter_cutoff_hz", "solver": "solver",
-               "strength_scale": "strength_scale"}
+JOB_OPTIONS = {
+    "side": "side",
+    "static": "dynamics",
+    "specific_tension": "specific_tension_N_per_cm2",
+    "stability_multiplier": "stability_multiplier",
+    "filter_cutoff": "filter_cutoff_hz",
+    "solver": "solver",
+    "strength_scale": "strength_scale",
+}
 
 
 def read_job_file(path: str | pathlib.Path) -> JobFile:
@@ -52,7 +58,7 @@ def read_job_file(path: str | pathlib.Path) -> JobFile:
 
     tasks = [base / t for t in strings("tasks")]
     if not tasks:
-        raise InputError("no tasks: expected tasks = [\"FILE_OR_FOLDER\", ...]", source=str(path), field="tasks")
+        raise InputError('no tasks: expected tasks = ["FILE_OR_FOLDER", ...]', source=str(path), field="tasks")
     try:
         csv = doc.get("subjects_csv")
         explicit = []
@@ -65,8 +71,8 @@ def read_job_file(path: str | pathlib.Path) -> JobFile:
     options = doc.get("options", {})
     bad = sorted(set(options) - set(JOB_OPTIONS))
     if bad:
-        raise InputError(f"unknown option(s) {', '.join(bad)}: expected {', '.join(JOB_OPTIONS)}", source=str(path),
-                         field="options")
+        raise InputError(
+            f"unknown option(s) {', '.join(bad)}: expected {', '.join(JOB_OPTIONS)}", source=str(path), field="options"
+        )
     mapping = doc.get("mapping")
     return JobFile(tasks, subjects, options, doc.get("format"), base / mapping if mapping else None)
-

@@ -49,8 +49,14 @@ def prepare_tasks(spec: TaskSpec, options: Options, streaming: bool = False) -> 
         if spec.table is not None:
             table = spec.table
         else:
-            read = open_task(spec.path, spec.format, spec.side, spec.mapping,
-                             ignore_extra_columns=spec.ignore_extra_columns, subject_prefix=spec.subject_prefix)
+            read = open_task(
+                spec.path,
+                spec.format,
+                spec.side,
+                spec.mapping,
+                ignore_extra_columns=spec.ignore_extra_columns,
+                subject_prefix=spec.subject_prefix,
+            )
             if read.tasks:  # several tasks, each with its own subject
                 found = []
                 for t in read.tasks:

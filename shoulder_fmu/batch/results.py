@@ -57,8 +57,9 @@ def write_index(index: pd.DataFrame, output: pathlib.Path) -> None:
     sink = pa.BufferOutputStream()
     pq.write_table(pa.Table.from_pandas(index, preserve_index=False), sink)
     write_bytes_atomically(output / f"{INDEX_NAME}.parquet", sink.getvalue().to_pybytes(), durable=True)
-    write_bytes_atomically(output / f"{INDEX_NAME}.csv", index.to_csv(index=False, float_format="%.9g").encode(),
-                           durable=True)
+    write_bytes_atomically(
+        output / f"{INDEX_NAME}.csv", index.to_csv(index=False, float_format="%.9g").encode(), durable=True
+    )
 
 
 def read_finished(path: pathlib.Path) -> dict | None:

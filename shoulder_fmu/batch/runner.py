@@ -14,7 +14,7 @@ import os
 import pathlib
 import queue
 import time
-from typing import Callable, Sequence
+from collections.abc import Callable, Sequence
 
 import pandas as pd
 
@@ -33,8 +33,11 @@ from shoulder_fmu.subject import Subject
 
 #: Frames a chunk of work aims at (about 0.1-0.3 s of the core), so that short tasks are not dominated by overhead.
 CHUNK_FRAMES = 600
-INDEX_COLUMNS = (["task", "subject", "status", "error", "task_path", "sex", "stature_m", "mass_kg", "strength_scale"]
-                 + SUMMARY_COLUMNS + ["seconds", "process", "reused", "result"])
+INDEX_COLUMNS = (
+    ["task", "subject", "status", "error", "task_path", "sex", "stature_m", "mass_kg", "strength_scale"]
+    + SUMMARY_COLUMNS
+    + ["seconds", "process", "reused", "result"]
+)
 
 
 @dataclasses.dataclass
@@ -57,15 +60,29 @@ class BatchResult:
 
     def counts(self) -> dict:
         ok = self.index.status == "ok"
-        return {"runs": len(self.index), "ok": int(ok.sum()), "reused": int((ok & self.index.reused).sum()),
-                "failed": int((~ok).sum())}
+        return {
+            "runs": len(self.index),
+            "ok": int(ok.sum()),
+            "reused": int((ok & self.index.reused).sum()),
+            "failed": int((~ok).sum()),
+        }
 
 
-def run_batch(tasks: Sequence[TaskSpec], subjects: Sequence[SubjectRun] | None, options: Options | None = None,
-              output: str | pathlib.Path | None = None, *, workers: int | None = None, scheduler: str | None = None,
-              client=None, keep_tables: bool = True, progress: bool | Progress = False,
-              on_outcome: Callable[[dict], None] | None = None, max_pool_restarts: int = 3,
-              connect_timeout_s: float = 30.0) -> BatchResult:
+def run_batch(
+    tasks: Sequence[TaskSpec],
+    subjects: Sequence[SubjectRun] | None,
+    options: Options | None = None,
+    output: str | pathlib.Path | None = None,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    client=None,
+    keep_tables: bool = True,
+    progress: bool | Progress = False,
+    on_outcome: Callable[[dict], None] | None = None,
+    max_pool_restarts: int = 3,
+    connect_timeout_s: float = 30.0,
+) -> BatchResult:
     """Run every task for every subject and return the index of all runs.
 
     ``subjects`` None or empty: each task's own subject (a 3DSSPP file's ANT record), else 50M. ``output``: a
@@ -95,8 +112,11 @@ def run_batch(tasks: Sequence[TaskSpec], subjects: Sequence[SubjectRun] | None, 
                 if todo:
                     yield p, todo
 
-    executor = (DaskExecutor(scheduler, client, timeout_s=connect_timeout_s) if (scheduler or client is not None)
-                else LocalExecutor(workers or os.cpu_count() or 1))
+    executor = (
+        DaskExecutor(scheduler, client, timeout_s=connect_timeout_s)
+        if (scheduler or client is not None)
+        else LocalExecutor(workers or os.cpu_count() or 1)
+    )
     try:
         if tasks:
             executor.warm()
@@ -116,13 +136,21 @@ def run_batch(tasks: Sequence[TaskSpec], subjects: Sequence[SubjectRun] | None, 
 
 def _run_key(task_digest: str, run: SubjectRun, options: Options) -> str:
     s, opts = run.subject, run.options(options)
-    text = json.dumps({"version": shoulder_fmu.__version__, "task": task_digest, "options": opts.__dict__,
-                       "subject": [s.stature_m, s.mass_kg, s.sex]}, sort_keys=True)
+    text = json.dumps(
+        {
+            "version": shoulder_fmu.__version__,
+            "task": task_digest,
+            "options": opts.__dict__,
+            "subject": [s.stature_m, s.mass_kg, s.sex],
+        },
+        sort_keys=True,
+    )
     return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
-def _plan(p: PreparedTask, runs: list[SubjectRun], rows: dict, output: pathlib.Path | None,
-          bar: Progress) -> list[SubjectRun]:
+def _plan(
+    p: PreparedTask, runs: list[SubjectRun], rows: dict, output: pathlib.Path | None, bar: Progress
+) -> list[SubjectRun]:
     """The index rows of one prepared task's runs. Runs that need no work (the task could not be read, or a
     finished result with the same key is there) are complete and counted on the bar; returns the others."""
     todo, failed, reused = [], 0, 0
@@ -155,11 +183,22 @@ def _own_subject(p: PreparedTask) -> SubjectRun:
 
 
 def _index_row(p: PreparedTask, run: SubjectRun) -> dict:
-    return {"task": p.spec.id, "subject": run.id, "status": None, "error": "",
-            "task_path": str(p.spec.path) if p.spec.path is not None else "", "sex": run.subject.sex,
-            "stature_m": run.subject.stature_m, "mass_kg": run.subject.mass_kg,
-            "strength_scale": run.options(p.options).strength_scale,
-            **dict.fromkeys(SUMMARY_COLUMNS), "seconds": 0.0, "process": "", "reused": False, "result": ""}
+    return {
+        "task": p.spec.id,
+        "subject": run.id,
+        "status": None,
+        "error": "",
+        "task_path": str(p.spec.path) if p.spec.path is not None else "",
+        "sex": run.subject.sex,
+        "stature_m": run.subject.stature_m,
+        "mass_kg": run.subject.mass_kg,
+        "strength_scale": run.options(p.options).strength_scale,
+        **dict.fromkeys(SUMMARY_COLUMNS),
+        "seconds": 0.0,
+        "process": "",
+        "reused": False,
+        "result": "",
+    }
 
 
 def _chunks(runs: list[SubjectRun], frames: int, workers: int) -> list[list[SubjectRun]]:
@@ -213,8 +252,17 @@ def _execute(executor, work, rows, tables, output, mode, bar, on_outcome, max_po
                 if isinstance(exc, KeyboardInterrupt):
                     raise
                 error = f"{p.source}: the worker failed ({exc.__class__.__name__}: {exc})"
-                outcomes = [{"subject": r.id, "status": "failed", "error": error, "error_type": WorkerError,
-                             "summary": None, "seconds": 0.0} for r in chunk]
+                outcomes = [
+                    {
+                        "subject": r.id,
+                        "status": "failed",
+                        "error": error,
+                        "error_type": WorkerError,
+                        "summary": None,
+                        "seconds": 0.0,
+                    }
+                    for r in chunk
+                ]
             del pending[cid]
             for outcome in outcomes:
                 _record(p, outcome, rows, tables, output, bar, on_outcome)
@@ -240,10 +288,22 @@ def _execute(executor, work, rows, tables, output, mode, bar, on_outcome, max_po
         if restarts > max_pool_restarts:
             for p, chunk in pending.values():
                 for r in chunk:
-                    _record(p, {"subject": r.id, "status": "failed", "summary": None, "seconds": 0.0,
-                                "error": f"{p.source}: a worker process died {restarts} times running this batch",
-                                "error_type": WorkerError},
-                            rows, tables, output, bar, on_outcome)
+                    _record(
+                        p,
+                        {
+                            "subject": r.id,
+                            "status": "failed",
+                            "summary": None,
+                            "seconds": 0.0,
+                            "error": f"{p.source}: a worker process died {restarts} times running this batch",
+                            "error_type": WorkerError,
+                        },
+                        rows,
+                        tables,
+                        output,
+                        bar,
+                        on_outcome,
+                    )
             return started
         executor.restart()
         broken = False
@@ -255,8 +315,13 @@ def _execute(executor, work, rows, tables, output, mode, bar, on_outcome, max_po
 def _record(p: PreparedTask, outcome: dict, rows, tables, output, bar, on_outcome) -> None:
     key = (p.spec.id, outcome["subject"])
     row = rows[key]
-    row.update(status=outcome["status"], error=outcome["error"], seconds=outcome["seconds"],
-               process=outcome.get("process", ""), _error_type=outcome.get("error_type"))
+    row.update(
+        status=outcome["status"],
+        error=outcome["error"],
+        seconds=outcome["seconds"],
+        process=outcome.get("process", ""),
+        _error_type=outcome.get("error_type"),
+    )
     if outcome["status"] == "ok":
         row.update(outcome["summary"])
         if "parquet" in outcome:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import pathlib
-from typing import Iterable, Sequence
+from collections.abc import Iterable, Sequence
 
 import pandas as pd
 
@@ -48,20 +48,25 @@ def read_subjects_csv(path: str | pathlib.Path) -> list[SubjectRun]:
     try:
         table = pd.read_csv(path, dtype=str, keep_default_na=False, skipinitialspace=True, comment="#")
     except (UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError, ValueError) as exc:
-        raise InputError(f"cannot be read as a subjects table ({exc.__class__.__name__}: {str(exc).splitlines()[0]})",
-                         source=str(path)) from None
+        raise InputError(
+            f"cannot be read as a subjects table ({exc.__class__.__name__}: {str(exc).splitlines()[0]})",
+            source=str(path),
+        ) from None
     table.columns = [c.strip() for c in table.columns]
     explicit = {"stature_m", "mass_kg", "sex"}
     if "code" not in table.columns and not explicit <= set(table.columns):
-        raise InputError("expected a 'code' column (percentile codes) or the columns stature_m, mass_kg and sex "
-                         f"(found {', '.join(table.columns)})", source=str(path))
+        raise InputError(
+            "expected a 'code' column (percentile codes) or the columns stature_m, mass_kg and sex "
+            f"(found {', '.join(table.columns)})",
+            source=str(path),
+        )
     if len(table) == 0:
         raise InputError("no subjects: expected one row per subject", source=str(path))
     runs = []
     for row_number, row in enumerate(table.to_dict("records")):
         line = row_number + 2  # the header is line 1
 
-        def number(column: str) -> float:
+        def number(column: str, row=row, line=line) -> float:
             text = str(row.get(column, "")).strip()
             try:
                 value = float(text)
@@ -83,16 +88,18 @@ def read_subjects_csv(path: str | pathlib.Path) -> list[SubjectRun]:
         except InputError as exc:
             if exc.source == str(path):
                 raise
-            raise InputError(str(exc).split(": ", 1)[-1], source=str(path), line=line,
-                             field="code" if coded else exc.field) from None
+            raise InputError(
+                str(exc).split(": ", 1)[-1], source=str(path), line=line, field="code" if coded else exc.field
+            ) from None
         name = str(row.get("subject", "")).strip()
         if name:
             subject = dataclasses.replace(subject, name=name)
         scale = number("strength_scale") if str(row.get("strength_scale", "")).strip() else None
         low, high = STRENGTH_SCALE_RANGE
         if scale is not None and not low <= scale <= high:
-            raise InputError(f"{scale:g} is outside {low:g}-{high:g}", source=str(path), line=line,
-                             field="strength_scale")
+            raise InputError(
+                f"{scale:g} is outside {low:g}-{high:g}", source=str(path), line=line, field="strength_scale"
+            )
         runs.append(SubjectRun(subject_id(subject), subject, scale))
     return unique_runs(runs)
 
@@ -101,8 +108,9 @@ def unique_runs(runs: list[SubjectRun]) -> list[SubjectRun]:
     return [dataclasses.replace(r, id=i) for r, i in zip(runs, unique_ids([r.id for r in runs]))]
 
 
-def parse_subjects(codes: Iterable[str] = (), csv: str | pathlib.Path | None = None,
-                   explicit: Sequence[Subject] = ()) -> list[SubjectRun]:
+def parse_subjects(
+    codes: Iterable[str] = (), csv: str | pathlib.Path | None = None, explicit: Sequence[Subject] = ()
+) -> list[SubjectRun]:
     """Subjects from percentile codes (each may be a comma-separated list: '5F,50M'), a subjects CSV and explicit
     subjects, in that order; ids made unique."""
     runs = []

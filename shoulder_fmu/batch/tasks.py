@@ -6,7 +6,7 @@ from __future__ import annotations
 import dataclasses
 import pathlib
 import re
-from typing import Iterable
+from collections.abc import Iterable
 
 import pandas as pd
 
@@ -60,9 +60,15 @@ def _is_task_file(path: pathlib.Path) -> bool:
     return True
 
 
-def collect_tasks(inputs: Iterable[str | pathlib.Path], format: str | None = None, side: str | None = None,
-                  mapping: str | pathlib.Path | None = None, exclude: str | pathlib.Path | None = None,
-                  ignore_extra_columns: bool = False, subject_prefix: str | None = None) -> list[TaskSpec]:
+def collect_tasks(
+    inputs: Iterable[str | pathlib.Path],
+    format: str | None = None,
+    side: str | None = None,
+    mapping: str | pathlib.Path | None = None,
+    exclude: str | pathlib.Path | None = None,
+    ignore_extra_columns: bool = False,
+    subject_prefix: str | None = None,
+) -> list[TaskSpec]:
     """Task files from files and directories (searched recursively for TASK_SUFFIXES, hidden names skipped,
     ``exclude``, e.g. the output folder, left out). Ids are the paths relative to the directory given (or the file
     name), with '/' as '__'. Raises InputError for a path that does not exist or a directory without tasks."""
@@ -71,11 +77,18 @@ def collect_tasks(inputs: Iterable[str | pathlib.Path], format: str | None = Non
     for item in inputs:
         path = pathlib.Path(item)
         if path.is_dir():
-            files = sorted(p for p in path.rglob("*") if p.is_file() and _is_task_file(p)
-                           and not any(part.startswith(".") for part in p.relative_to(path).parts[:-1])
-                           and not (skip and (skip == p.resolve().parent or skip in p.resolve().parents)))
+            files = sorted(
+                p
+                for p in path.rglob("*")
+                if p.is_file()
+                and _is_task_file(p)
+                and not any(part.startswith(".") for part in p.relative_to(path).parts[:-1])
+                and not (skip and (skip == p.resolve().parent or skip in p.resolve().parents))
+            )
             if not files:
-                raise InputError(f"no task files in the folder (looked for {', '.join(TASK_SUFFIXES)})", source=str(path))
+                raise InputError(
+                    f"no task files in the folder (looked for {', '.join(TASK_SUFFIXES)})", source=str(path)
+                )
             found += [("__".join(p.relative_to(path).parts), p) for p in files]
         elif path.is_file():
             found.append((path.name, path))
@@ -83,5 +96,15 @@ def collect_tasks(inputs: Iterable[str | pathlib.Path], format: str | None = Non
             raise InputError("file or folder not found", source=str(path))
     ids = unique_ids([safe_id(i) for i, _ in found])
     mapping = pathlib.Path(mapping) if mapping else None
-    return [TaskSpec(i, p, format=format, side=side, mapping=mapping, ignore_extra_columns=ignore_extra_columns,
-                     subject_prefix=subject_prefix) for i, (_, p) in zip(ids, found)]
+    return [
+        TaskSpec(
+            i,
+            p,
+            format=format,
+            side=side,
+            mapping=mapping,
+            ignore_extra_columns=ignore_extra_columns,
+            subject_prefix=subject_prefix,
+        )
+        for i, (_, p) in zip(ids, found)
+    ]

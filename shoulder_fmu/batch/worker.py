@@ -10,7 +10,7 @@ import os
 import pathlib
 import socket
 import time
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import pandas as pd
@@ -25,8 +25,17 @@ from shoulder_fmu.model import Options
 from shoulder_fmu.run_summary import RunSummary
 from shoulder_fmu.writers import TableWriter, hidden_temporary
 
-SUMMARY_COLUMNS = ["frames", "peak_activation", "peak_muscle", "peak_time_s", "min_stability_margin",
-                   "max_gh_force_N", "capacity_exceeded_frames", "unsolved_frames", "max_equilibrium_residual_N"]
+SUMMARY_COLUMNS = [
+    "frames",
+    "peak_activation",
+    "peak_muscle",
+    "peak_time_s",
+    "min_stability_margin",
+    "max_gh_force_N",
+    "capacity_exceeded_frames",
+    "unsolved_frames",
+    "max_equilibrium_residual_N",
+]
 
 
 def summarize(outputs: np.ndarray, times: np.ndarray) -> dict:
@@ -36,14 +45,28 @@ def summarize(outputs: np.ndarray, times: np.ndarray) -> dict:
 
 def summary_row(s: RunSummary) -> dict:
     """A run's summary as the index columns SUMMARY_COLUMNS."""
-    return {"frames": s.frames, "peak_activation": s.peak_activation, "peak_muscle": s.peak_muscle,
-            "peak_time_s": s.peak_time_s, "min_stability_margin": s.min_stability_margin,
-            "max_gh_force_N": s.max_gh_force_N, "capacity_exceeded_frames": s.exceeded_frames,
-            "unsolved_frames": s.unsolved, "max_equilibrium_residual_N": s.max_equilibrium_residual_N}
+    return {
+        "frames": s.frames,
+        "peak_activation": s.peak_activation,
+        "peak_muscle": s.peak_muscle,
+        "peak_time_s": s.peak_time_s,
+        "min_stability_margin": s.min_stability_margin,
+        "max_gh_force_N": s.max_gh_force_N,
+        "capacity_exceeded_frames": s.exceeded_frames,
+        "unsolved_frames": s.unsolved,
+        "max_equilibrium_residual_N": s.max_equilibrium_residual_N,
+    }
 
 
-def run_chunk(source: str, times: np.ndarray, x: np.ndarray, options: Options, runs: Sequence[SubjectRun],
-              mode: str = "table", keys: Sequence[str] | None = None) -> list[dict]:
+def run_chunk(
+    source: str,
+    times: np.ndarray,
+    x: np.ndarray,
+    options: Options,
+    runs: Sequence[SubjectRun],
+    mode: str = "table",
+    keys: Sequence[str] | None = None,
+) -> list[dict]:
     """Worker side: the core for each subject of ``runs`` on one task's native inputs ``x``. Returns one outcome
     per run: ``subject``, ``status`` ('ok' or 'failed'), ``error`` (the InputError line) and ``error_type``,
     ``summary``, ``seconds``, ``process``, and by ``mode``: 'table' the outputs (n, NOUT) in table units,
@@ -67,8 +90,14 @@ def run_chunk(source: str, times: np.ndarray, x: np.ndarray, options: Options, r
     return outcomes
 
 
-def run_streamed(spec: TaskSpec, options: Options, runs: Sequence[SubjectRun], mode: str = "table",
-                 keys: Sequence[str] | None = None, output: pathlib.Path | None = None) -> list[dict]:
+def run_streamed(
+    spec: TaskSpec,
+    options: Options,
+    runs: Sequence[SubjectRun],
+    mode: str = "table",
+    keys: Sequence[str] | None = None,
+    output: pathlib.Path | None = None,
+) -> list[dict]:
     """Worker side for a long task file (docs/streaming.md): each run reads the task, runs the core and, in
     'parquet' mode, writes its result file a part at a time (``analyze_chunks``, ``writers.TableWriter``: under a
     hidden name in ``output``, renamed when complete), so that memory holds a part whatever the task's length.
@@ -82,14 +111,21 @@ def run_streamed(spec: TaskSpec, options: Options, runs: Sequence[SubjectRun], m
         outcome = {"subject": run.id, "status": "ok", "error": "", "summary": None, "process": process}
         writer = summary = None
         try:
-            read = open_task(spec.path, spec.format, spec.side, spec.mapping,
-                             ignore_extra_columns=spec.ignore_extra_columns, subject_prefix=spec.subject_prefix)
+            read = open_task(
+                spec.path,
+                spec.format,
+                spec.side,
+                spec.mapping,
+                ignore_extra_columns=spec.ignore_extra_columns,
+                subject_prefix=spec.subject_prefix,
+            )
             if mode == "parquet":
                 path = result_path(output, spec.id, run.id)
                 writer = TableWriter(path, hidden_temporary(path), durable=True)
             parts = []
-            for part in analyze_chunks(read, run.subject, run.options(options), spec.source, read.header_lines,
-                                       spec.ignore_extra_columns):
+            for part in analyze_chunks(
+                read, run.subject, run.options(options), spec.source, read.header_lines, spec.ignore_extra_columns
+            ):
                 summary = RunSummary.adding(summary, part)
                 if writer is not None:
                     writer.write(part)

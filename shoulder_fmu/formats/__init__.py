@@ -66,13 +66,21 @@ def detect_format(path: str | pathlib.Path) -> str:
         return "task"  # the task reader explains what a bad table lacks
     if len(head) >= 2 and head[1] == 0x50:
         return "c3d"
-    raise InputError(f"cannot tell the format from the content: expected one of {', '.join(FORMATS)} "
-                     "(name it with --format)", source=str(path))
+    raise InputError(
+        f"cannot tell the format from the content: expected one of {', '.join(FORMATS)} (name it with --format)",
+        source=str(path),
+    )
 
 
-def read_task_any(path: str | pathlib.Path, format: str | None = None, side: str | None = None,
-                  mapping: str | pathlib.Path | None = None, *, ignore_extra_columns: bool = False,
-                  subject_prefix: str | None = None) -> TaskFile:
+def read_task_any(
+    path: str | pathlib.Path,
+    format: str | None = None,
+    side: str | None = None,
+    mapping: str | pathlib.Path | None = None,
+    *,
+    ignore_extra_columns: bool = False,
+    subject_prefix: str | None = None,
+) -> TaskFile:
     """Read a task from any supported file. ``format``: one of FORMATS (default: detected); ``side``: the arm
     to take from files that describe both (default right); ``mapping``: a joint-mapping file for joint-angle
     tables, BVH and OpenSim coordinates (default: the shipped one, shoulder_fmu/formats/default_mapping.toml);
@@ -120,9 +128,15 @@ def read_task_any(path: str | pathlib.Path, format: str | None = None, side: str
     return read
 
 
-def open_task(path: str | pathlib.Path, format: str | None = None, side: str | None = None,
-              mapping: str | pathlib.Path | None = None, *, ignore_extra_columns: bool = False,
-              subject_prefix: str | None = None) -> TaskParts:
+def open_task(
+    path: str | pathlib.Path,
+    format: str | None = None,
+    side: str | None = None,
+    mapping: str | pathlib.Path | None = None,
+    *,
+    ignore_extra_columns: bool = False,
+    subject_prefix: str | None = None,
+) -> TaskParts:
     """``read_task_any`` a part at a time, so that a long recording is never in memory whole: task tables (CSV,
     Parquet) and OpenSim files without a joint mapping are read in parts (validated as they are used,
     ``ignore_extra_columns`` there), the other formats whole and then given in parts."""
@@ -136,5 +150,8 @@ def open_task(path: str | pathlib.Path, format: str | None = None, side: str | N
         from shoulder_fmu.formats.opensim import open_mot_task
 
         return open_mot_task(path, side)
-    return TaskParts.of(read_task_any(path, fmt, side, mapping, ignore_extra_columns=ignore_extra_columns,
-                                      subject_prefix=subject_prefix))
+    return TaskParts.of(
+        read_task_any(
+            path, fmt, side, mapping, ignore_extra_columns=ignore_extra_columns, subject_prefix=subject_prefix
+        )
+    )

@@ -42,9 +42,13 @@ PROCESSORS = {84: "<", 85: "<", 86: ">"}
 TYPE_BYTES = {-1: 1, 1: 1, 2: 2, 4: 4}
 CHILD = pathlib.Path(__file__).with_name("c3d_child.py")
 #: the PROCESSING parameters in which Vicon Nexus keeps a subject's Plug-in Gait measurements (mm)
-MEASUREMENT_PARAMETERS = {"MARKERDIAMETER": "marker_diameter_mm", "RELBOWWIDTH": "right_elbow_width_mm",
-                          "LELBOWWIDTH": "left_elbow_width_mm", "RSHOULDEROFFSET": "right_shoulder_offset_mm",
-                          "LSHOULDEROFFSET": "left_shoulder_offset_mm"}
+MEASUREMENT_PARAMETERS = {
+    "MARKERDIAMETER": "marker_diameter_mm",
+    "RELBOWWIDTH": "right_elbow_width_mm",
+    "LELBOWWIDTH": "left_elbow_width_mm",
+    "RSHOULDEROFFSET": "right_shoulder_offset_mm",
+    "LSHOULDEROFFSET": "left_shoulder_offset_mm",
+}
 
 
 @dataclasses.dataclass
@@ -55,8 +59,8 @@ class C3DLayout:
     frames: int
     analog_per_frame: int
     float_data: bool
-    data_start: int          # byte offset of the data section
-    parameters: dict         # (GROUP, NAME) -> (type, dims, values)
+    data_start: int  # byte offset of the data section
+    parameters: dict  # (GROUP, NAME) -> (type, dims, values)
 
 
 def _int8(b: int) -> int:
@@ -99,8 +103,10 @@ def c3d_layout(data: bytes, source: str) -> C3DLayout:
     first_block = data[0]
     start = (first_block - 1) * BLOCK
     if first_block < 2 or start + BLOCK > size:
-        fail(f"the header puts the parameters at block {first_block}: expected a block from 2 to {size // BLOCK}",
-             "header word 1")
+        fail(
+            f"the header puts the parameters at block {first_block}: expected a block from 2 to {size // BLOCK}",
+            "header word 1",
+        )
     processor = data[start + 3]
     if processor not in PROCESSORS:
         fail(f"processor type {processor}: expected 84 (Intel), 85 (DEC) or 86 (MIPS)", "parameter section byte 4")
@@ -108,8 +114,10 @@ def c3d_layout(data: bytes, source: str) -> C3DLayout:
     blocks = data[start + 2]
     end = start + blocks * BLOCK
     if blocks == 0 or end > size:
-        fail(f"{blocks} parameter blocks from block {first_block}: the file has {size // BLOCK} blocks",
-             "parameter section byte 3")
+        fail(
+            f"{blocks} parameter blocks from block {first_block}: the file has {size // BLOCK} blocks",
+            "parameter section byte 3",
+        )
     points, analog, first, last, _gap = struct.unpack_from(f"{order}HHHHH", data, 2)
     scale_negative = bool(data[{84: 15, 85: 13, 86: 12}[processor]] & 0x80)
     data_block = struct.unpack_from(f"{order}H", data, 16)[0]
@@ -134,25 +142,35 @@ def c3d_layout(data: bytes, source: str) -> C3DLayout:
                 fail(f"parameter {name!r} (record {record}) runs past the parameter section", "parameters")
             kind, ndims = _int8(data[body]), data[body + 1]
             if kind not in TYPE_BYTES or ndims > 7:
-                fail(f"parameter {name!r} (record {record}): type {kind} with {ndims} dimensions, expected type -1, "
-                     "1, 2 or 4 and at most 7 dimensions", "parameters")
+                fail(
+                    f"parameter {name!r} (record {record}): type {kind} with {ndims} dimensions, expected type -1, "
+                    "1, 2 or 4 and at most 7 dimensions",
+                    "parameters",
+                )
             dims = tuple(data[body + 2 : body + 2 + ndims])
             nbytes = math.prod(dims) * TYPE_BYTES[kind]
             values_at = body + 2 + ndims
             described = values_at + nbytes  # the description's length byte, then the description
             if described + 1 > end or described + 1 + data[described] > end:
-                fail(f"parameter {name!r} (record {record}) declares {nbytes} bytes of values (dimensions "
-                     f"{'x'.join(map(str, dims)) or 'scalar'}), past the parameter section", "parameters")
+                fail(
+                    f"parameter {name!r} (record {record}) declares {nbytes} bytes of values (dimensions "
+                    f"{'x'.join(map(str, dims)) or 'scalar'}), past the parameter section",
+                    "parameters",
+                )
             parameters[(group, name)] = (kind, dims, data[values_at : values_at + nbytes])
         if offset == 0:
             break
         if offset < 0 or pos + 2 + length + offset <= pos or pos + 2 + length + offset > end:
-            fail(f"record {record} ({name!r}) points to the next one {offset} bytes on, outside the parameter "
-                 "section", "parameters")
+            fail(
+                f"record {record} ({name!r}) points to the next one {offset} bytes on, outside the parameter section",
+                "parameters",
+            )
         pos = pos + 2 + length + offset
 
-    named = {(groups.get(g, ""), n): (kind, dims, _values(raw, kind, dims, order, processor))
-             for (g, n), (kind, dims, raw) in parameters.items()}
+    named = {
+        (groups.get(g, ""), n): (kind, dims, _values(raw, kind, dims, order, processor))
+        for (g, n), (kind, dims, raw) in parameters.items()
+    }
 
     def count(group: str, name: str) -> float:
         """A count parameter's first value (16-bit integers read unsigned, as counts above 32767 are written)."""
@@ -169,18 +187,26 @@ def c3d_layout(data: bytes, source: str) -> C3DLayout:
     analog_channels = int(min(count("ANALOG", "USED"), 2**31))
     ratio = analog_rate / rate if rate > 0 and analog_rate > 0 else 1.0
     if not ratio < 1e6:
-        fail(f"ANALOG:RATE {analog_rate:g} over POINT:RATE {rate:g}: expected a ratio of analog to point samples",
-             "ANALOG:RATE")
+        fail(
+            f"ANALOG:RATE {analog_rate:g} over POINT:RATE {rate:g}: expected a ratio of analog to point samples",
+            "ANALOG:RATE",
+        )
     analog = max(analog, int(math.ceil(analog_channels * ratio)))
     data_start = (data_block - 1) * BLOCK
     if data_block < 2 or data_start < end:
-        fail(f"the data section starts at block {data_block}, inside the header or parameters (which end at block "
-             f"{end // BLOCK})", "header word 9")
+        fail(
+            f"the data section starts at block {data_block}, inside the header or parameters (which end at block "
+            f"{end // BLOCK})",
+            "header word 9",
+        )
     word = 4 if scale_negative else 2
     needed = frames * (4 * points + analog) * word
     if data_start + needed > size:
-        fail(f"{frames} frames of {points} points and {analog} analog samples need {needed} bytes of data from byte "
-             f"{data_start}, but the file has {size} bytes (truncated, or a damaged count)", "header")
+        fail(
+            f"{frames} frames of {points} points and {analog} analog samples need {needed} bytes of data from byte "
+            f"{data_start}, but the file has {size} bytes (truncated, or a damaged count)",
+            "header",
+        )
     return C3DLayout(points, frames, analog, scale_negative, data_start, named)
 
 
@@ -195,18 +221,25 @@ def _read_in_child(path: pathlib.Path, size: int) -> dict:
         out = pathlib.Path(tmp) / "points.npz"
         environment = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
         try:
-            done = subprocess.run([sys.executable, "-I", str(CHILD), str(path), str(out), str(_memory_limit(size)),
-                                   str(cpu)], capture_output=True, text=True, timeout=3 * cpu + 5, env=environment)
+            done = subprocess.run(
+                [sys.executable, "-I", str(CHILD), str(path), str(out), str(_memory_limit(size)), str(cpu)],
+                capture_output=True,
+                text=True,
+                timeout=3 * cpu + 5,
+                env=environment,
+            )
         except subprocess.TimeoutExpired:
-            raise InputError(f"reading took longer than {3 * cpu + 5} s and was stopped (a damaged file?)",
-                             source=str(path)) from None
+            raise InputError(
+                f"reading took longer than {3 * cpu + 5} s and was stopped (a damaged file?)", source=str(path)
+            ) from None
         if done.returncode == 0:
             with np.load(out) as stored:
                 return {k: stored[k] for k in stored.files}
     message = (done.stderr.strip().splitlines() or [""])[-1]
     if done.returncode == -signal.SIGXCPU:
-        raise InputError(f"reading took more than {cpu} s of processor time and was stopped (a damaged file?)",
-                         source=str(path))
+        raise InputError(
+            f"reading took more than {cpu} s of processor time and was stopped (a damaged file?)", source=str(path)
+        )
     if done.returncode < 0:
         try:
             name = signal.Signals(-done.returncode).name
@@ -214,8 +247,9 @@ def _read_in_child(path: pathlib.Path, size: int) -> dict:
             name = f"signal {-done.returncode}"
         raise InputError(f"the C3D library stopped on this file ({name}): it is damaged", source=str(path))
     if "MemoryError" in message or "bad_alloc" in message:
-        raise InputError(f"reading needs more than {_memory_limit(size) / 2**30:.1f} GiB: a damaged count?",
-                         source=str(path))
+        raise InputError(
+            f"reading needs more than {_memory_limit(size) / 2**30:.1f} GiB: a damaged count?", source=str(path)
+        )
     raise InputError(f"cannot be read as C3D ({message or f'exit status {done.returncode}'})", source=str(path))
 
 
@@ -234,13 +268,16 @@ def read_c3d(path: str | pathlib.Path) -> Markers:
         raise InputError(f"POINT:UNITS {units!r}: expected mm, cm or m", source=source, field="POINT:UNITS")
     points = got["points"]  # (4, markers, frames)
     if not names:
-        raise InputError("no marker labels (POINT:LABELS): expected a marker trial", source=source,
-                         field="POINT:LABELS")
+        raise InputError(
+            "no marker labels (POINT:LABELS): expected a marker trial", source=source, field="POINT:LABELS"
+        )
     if points.ndim != 3 or points.shape[1] != len(names) or points.shape[2] == 0:
-        raise InputError(f"{points.shape[1] if points.ndim == 3 else 0} point trajectories of "
-                         f"{points.shape[-1] if points.ndim == 3 else 0} frames for {len(names)} labels: expected a "
-                         f"trajectory per label ({layout.points} points, {layout.frames} frames declared)",
-                         source=source)
+        raise InputError(
+            f"{points.shape[1] if points.ndim == 3 else 0} point trajectories of "
+            f"{points.shape[-1] if points.ndim == 3 else 0} frames for {len(names)} labels: expected a "
+            f"trajectory per label ({layout.points} points, {layout.frames} frames declared)",
+            source=source,
+        )
     if not 0 < rate < 1e6:
         raise InputError(f"frame rate {rate:g} Hz: expected a positive POINT:RATE", source=source, field="POINT:RATE")
     xyz = np.transpose(points[:3], (2, 1, 0)) * UNITS[units]

@@ -28,9 +28,15 @@ def main() -> int:
         units = [str(u) for u in point["UNITS"]["value"]] if "UNITS" in point else []
         meta = c3d["data"].get("meta_points", {})
         residuals = np.asarray(meta["residuals"]) if "residuals" in meta else np.zeros((1, 0, 0))
-        np.savez(out, labels=np.array(labels, dtype=str), rate=np.asarray(rate, dtype=float),
-                 units=np.array(units, dtype=str), first_frame=float(c3d["header"]["points"]["first_frame"]),
-                 points=np.asarray(c3d["data"]["points"], dtype=float), residuals=residuals)
+        np.savez(
+            out,
+            labels=np.array(labels, dtype=str),
+            rate=np.asarray(rate, dtype=float),
+            units=np.array(units, dtype=str),
+            first_frame=float(c3d["header"]["points"]["first_frame"]),
+            points=np.asarray(c3d["data"]["points"], dtype=float),
+            residuals=residuals,
+        )
     except MemoryError:
         print("MemoryError", file=sys.stderr)
         return 3

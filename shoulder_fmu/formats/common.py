@@ -7,7 +7,7 @@ import dataclasses
 import math
 import pathlib
 import re
-from typing import Iterable
+from collections.abc import Iterable
 
 import numpy as np
 import pandas as pd
@@ -38,7 +38,7 @@ class TaskFile:
     subject: Subject | None = None
     notes: list[str] = dataclasses.field(default_factory=list)
     tables: dict[str, pd.DataFrame] = dataclasses.field(default_factory=dict)
-    tasks: list["TaskFile"] = dataclasses.field(default_factory=list)
+    tasks: list[TaskFile] = dataclasses.field(default_factory=list)
     name: str = ""
 
 
@@ -62,7 +62,7 @@ class TaskParts:
         return iter(self.parts)
 
     @classmethod
-    def of(cls, read: TaskFile) -> "TaskParts":
+    def of(cls, read: TaskFile) -> TaskParts:
         """The parts of a task read whole (PART_ROWS rows each)."""
         from shoulder_fmu.task import PART_ROWS
 
@@ -86,8 +86,11 @@ def read_text(path: str | pathlib.Path, what: str) -> str:
         text = raw.decode("latin-1")  # Windows tools write 8-bit text; control bytes are caught below
     bad = _CONTROL.search(text)
     if bad is not None:
-        raise InputError(f"byte 0x{ord(bad.group()):02x} found: this is not a text file, expected {what}",
-                         source=str(path), line=len(text[: bad.start() + 1].splitlines()))
+        raise InputError(
+            f"byte 0x{ord(bad.group()):02x} found: this is not a text file, expected {what}",
+            source=str(path),
+            line=len(text[: bad.start() + 1].splitlines()),
+        )
     return text
 
 

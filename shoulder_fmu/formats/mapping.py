@@ -34,10 +34,10 @@ class Mapping:
 
     angles: dict
     bvh_axes: np.ndarray | None  # rows: the worker's right, forward, up in BVH world coordinates; None: the file's
-    bvh_joints: dict             # "thorax", "right_upper_arm", ... -> joint names ([]: the skeleton family's)
-    rest_posture: dict | None    # task column -> degrees; None: the rest pose the file's OFFSETs give
+    bvh_joints: dict  # "thorax", "right_upper_arm", ... -> joint names ([]: the skeleton family's)
+    rest_posture: dict | None  # task column -> degrees; None: the rest pose the file's OFFSETs give
     source: str
-    markers: dict = dataclasses.field(default_factory=dict)       # role -> names, or {"right": ..., "left": ...}
+    markers: dict = dataclasses.field(default_factory=dict)  # role -> names, or {"right": ..., "left": ...}
     measurements: dict = dataclasses.field(default_factory=dict)  # Plug-in Gait measurements, mm
 
     def sources(self, side: str) -> set[str]:
@@ -49,16 +49,20 @@ class Mapping:
         side = side or "right"
         missing = sorted(self.sources(side) - set(table.columns))
         if missing:
-            raise InputError(f"the mapping {self.source} needs column(s) {', '.join(missing)} for the {side} arm; "
-                             f"the table has {', '.join(map(str, table.columns[:12]))}", source=source)
+            raise InputError(
+                f"the mapping {self.source} needs column(s) {', '.join(missing)} for the {side} arm; "
+                f"the table has {', '.join(map(str, table.columns[:12]))}",
+                source=source,
+            )
         rows = pd.DataFrame({TIME_COLUMN: table[TIME_COLUMN]})
         for column, (terms, offset) in self.angles[side].items():
             rows[column] = offset + sum(t.sign * table[t.source] for t in terms)
         for column in INPUT_COLUMNS:
             if column not in rows and column in table:
                 rows[column] = table[column]
-        return TaskFile(task_from_rows(rows.to_dict("records"), source, side),
-                        notes=[f"joint angles mapped with {self.source}"])
+        return TaskFile(
+            task_from_rows(rows.to_dict("records"), source, side), notes=[f"joint angles mapped with {self.source}"]
+        )
 
 
 def world_axes(up: np.ndarray, forward: np.ndarray) -> np.ndarray | None:
@@ -88,11 +92,13 @@ def load_mapping(path: str | pathlib.Path | None = None) -> Mapping:
         for column, entry in entries.items():
             where = f"angles.{side}.{column}"
             if column not in POSTURE_COLUMNS:
-                raise InputError(f"unknown model input: expected one of {', '.join(POSTURE_COLUMNS)}", source=source,
-                                 field=where)
+                raise InputError(
+                    f"unknown model input: expected one of {', '.join(POSTURE_COLUMNS)}", source=source, field=where
+                )
             if not isinstance(entry, dict) or not isinstance(entry.get("sources"), dict) or not entry["sources"]:
-                raise InputError("expected { sources = { column = sign, ... }, offset_deg = number }", source=source,
-                                 field=where)
+                raise InputError(
+                    "expected { sources = { column = sign, ... }, offset_deg = number }", source=source, field=where
+                )
             offset = entry.get("offset_deg", 0.0)
             signs = list(entry["sources"].values()) + [offset]
             if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) for v in signs):
@@ -119,8 +125,11 @@ def load_mapping(path: str | pathlib.Path | None = None) -> Mapping:
     rest = {c: 0.0 for c in POSTURE_COLUMNS} if "rest_posture" in bvh else None
     for column, value in bvh.get("rest_posture", {}).items():
         if column not in POSTURE_COLUMNS or not isinstance(value, (int, float)) or isinstance(value, bool):
-            raise InputError(f"expected a model input in degrees ({', '.join(POSTURE_COLUMNS)})", source=source,
-                             field=f"bvh.rest_posture.{column}")
+            raise InputError(
+                f"expected a model input in degrees ({', '.join(POSTURE_COLUMNS)})",
+                source=source,
+                field=f"bvh.rest_posture.{column}",
+            )
         rest[column] = float(value)
     markers, measurements = _markers_section(doc.get("markers", {}), source)
     return Mapping(angles, axes, joints, rest, source, markers, measurements)
@@ -160,6 +169,10 @@ def _markers_section(section, source: str) -> tuple[dict, dict]:
                 names[key] = labels(value, where)
         else:
             expected = ", ".join([*MARKER_NAMES, *MEASUREMENTS])
-            raise InputError(f"unknown marker role or measurement: expected one of {expected} (measurements also "
-                             "as right_... and left_...)", source=source, field=where)
+            raise InputError(
+                f"unknown marker role or measurement: expected one of {expected} (measurements also "
+                "as right_... and left_...)",
+                source=source,
+                field=where,
+            )
     return names, measurements

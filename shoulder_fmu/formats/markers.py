@@ -43,8 +43,7 @@ import pandas as pd
 
 from shoulder_fmu.errors import InputError
 from shoulder_fmu.formats.common import TaskFile, task_from_rows
-from shoulder_fmu.kinematics import (matrix_to_angles, pronation_from_frames, trunk_angles_from_matrix,
-                                     wrist_from_frames)
+from shoulder_fmu.kinematics import matrix_to_angles, pronation_from_frames, trunk_angles_from_matrix, wrist_from_frames
 
 #: marker role -> accepted names (case-insensitive), the pyomeca box-handling and Plug-in Gait names included.
 #: Plug-in Gait's CLAV is on the jugular notch (IJ) and its STRN on the xiphoid process (PX), not the reverse.
@@ -120,15 +119,21 @@ def select_subject(markers: Markers, prefix: str | None = None) -> tuple[Markers
     prefixes = subject_prefixes(markers.names)
     if prefix is None:
         if len(prefixes) > 1:
-            raise InputError(f"the labels name {len(prefixes)} subjects ({', '.join(prefixes)}): choose one with "
-                             "--subject-prefix", source=markers.source, field="subject prefix")
+            raise InputError(
+                f"the labels name {len(prefixes)} subjects ({', '.join(prefixes)}): choose one with --subject-prefix",
+                source=markers.source,
+                field="subject prefix",
+            )
         if not prefixes:
             return markers, []
         prefix = prefixes[0]
     chosen = next((p for p in prefixes if p.lower() == prefix.rstrip(":").lower()), None)
     if chosen is None:
-        raise InputError(f"no marker labels start with {prefix!r}: the subjects are {', '.join(prefixes) or 'none'}",
-                         source=markers.source, field="subject prefix")
+        raise InputError(
+            f"no marker labels start with {prefix!r}: the subjects are {', '.join(prefixes) or 'none'}",
+            source=markers.source,
+            field="subject prefix",
+        )
     keep = [i for i, n in enumerate(markers.names) if n.split(":", 1)[0] == chosen or ":" not in n]
     names = [markers.names[i].split(":", 1)[1] if ":" in markers.names[i] else markers.names[i] for i in keep]
     chosen_markers = dataclasses.replace(markers, names=names, positions=markers.positions[:, keep])
@@ -184,8 +189,13 @@ def _measurement(key: str, side: str, *sources: dict) -> float | None:
     return MEASUREMENTS[key]
 
 
-def joint_centres(markers: Markers, side: str = "right", up_axis: str = "+Z", marker_names: dict | None = None,
-                  measurements: dict | None = None) -> dict:
+def joint_centres(
+    markers: Markers,
+    side: str = "right",
+    up_axis: str = "+Z",
+    marker_names: dict | None = None,
+    measurements: dict | None = None,
+) -> dict:
     """Segment frames (n, 3, 3), the GH, elbow and wrist centres (n, 3) in the model's global axes and the
     conventions used (``"notes"``) (module docstring). A left arm comes mirrored (x -> -x), as the model analyses
     it: its frames are those of a right arm. ``up_axis`` is the lab's vertical, used only when the xiphoid and T8
@@ -198,8 +208,11 @@ def joint_centres(markers: Markers, side: str = "right", up_axis: str = "+Z", ma
     missing = [r for r in ("IJ", "C7", "AC", "EL", "RS", "US") if need[r] is None]
     if missing:
         names = "; ".join(f"{r} ({' or '.join(MARKER_NAMES[r][:3])})" for r in missing)
-        raise InputError(f"missing marker(s) for the {side} arm: {names}; markers found: {', '.join(markers.names)} "
-                         "(other names: a [markers] section in the --mapping file)", source=markers.source)
+        raise InputError(
+            f"missing marker(s) for the {side} arm: {names}; markers found: {', '.join(markers.names)} "
+            "(other names: a [markers] section in the --mapping file)",
+            source=markers.source,
+        )
     labels = {r: markers.find_name(r, side if r in SIDED else None, marker_names) for r in need}
     need, filled = _filled(need, markers.time, labels, markers.source)
     given = [measurements or {}, markers.measurements]
@@ -215,8 +228,10 @@ def joint_centres(markers: Markers, side: str = "right", up_axis: str = "+Z", ma
         y_lab[:, "XYZ".index(up_axis[1])] = 1.0 if up_axis[0] == "+" else -1.0
         notes.append(f"no xiphoid/T8 markers: the thorax is taken as upright along the lab's {up_axis} axis")
     if (markers.find_name("T8", None, marker_names) or "").lower() == "t10":
-        notes.append("T10 stands for T8 in the thorax (Plug-in Gait has no T8 marker): its long axis leans back a "
-                     "few degrees against the ISB one")
+        notes.append(
+            "T10 stands for T8 in the thorax (Plug-in Gait has no T8 marker): its long axis leans back a "
+            "few degrees against the ISB one"
+        )
     to_global = _lab_to_global(ij, c7, y_lab)
     if side == "left":
         to_global = np.diag([-1.0, 1.0, 1.0]) @ to_global
@@ -225,8 +240,10 @@ def joint_centres(markers: Markers, side: str = "right", up_axis: str = "+Z", ma
     if value["shoulder_offset_mm"] is not None:  # Plug-in Gait: the offset plus the marker radius below SHO
         drop = (value["shoulder_offset_mm"] + value["marker_diameter_mm"] / 2) / 1000.0
         gh = g["AC"] - drop * thorax[:, :, 1]
-        notes.append(f"GH centre {drop * 1000:.0f} mm below the shoulder marker along the thorax (the shoulder "
-                     "offset plus the marker radius, as Plug-in Gait)")
+        notes.append(
+            f"GH centre {drop * 1000:.0f} mm below the shoulder marker along the thorax (the shoulder "
+            "offset plus the marker radius, as Plug-in Gait)"
+        )
     else:  # Reed et al. (1999): GH from the acromion in the plane of C7 -> IJ and the thorax long axis
         depth = float(np.nanmean(np.linalg.norm(g["IJ"] - g["C7"], axis=1)))
         forward = _unit(g["IJ"] - g["C7"])
@@ -239,17 +256,26 @@ def joint_centres(markers: Markers, side: str = "right", up_axis: str = "+Z", ma
         offset = (value["elbow_width_mm"] + value["marker_diameter_mm"]) / 2000.0
         elbow = chord_elbow(gh, g["EL"], wrist, offset)
         g["EM"] = 2 * elbow - g["EL"]
-        notes.append(f"no medial epicondyle marker: elbow centre {offset * 1000:.0f} mm medial of the lateral one "
-                     f"(elbow width {value['elbow_width_mm']:g} mm and marker diameter {value['marker_diameter_mm']:g} "
-                     "mm, defaults 70 and 14 mm) on the axis perpendicular to upper arm and forearm")
+        notes.append(
+            f"no medial epicondyle marker: elbow centre {offset * 1000:.0f} mm medial of the lateral one "
+            f"(elbow width {value['elbow_width_mm']:g} mm and marker diameter {value['marker_diameter_mm']:g} "
+            "mm, defaults 70 and 14 mm) on the axis perpendicular to upper arm and forearm"
+        )
     else:
         elbow = (g["EL"] + g["EM"]) / 2
-    out = {"thorax": thorax, "gh": gh, "elbow": elbow, "wrist": wrist, "notes": notes,
-           "humerus": _frames(np.cross(gh - elbow, g["EL"] - g["EM"]), gh - elbow),
-           "forearm": _frames(np.cross(elbow - wrist, g["RS"] - g["US"]), elbow - wrist)}
+    out = {
+        "thorax": thorax,
+        "gh": gh,
+        "elbow": elbow,
+        "wrist": wrist,
+        "notes": notes,
+        "humerus": _frames(np.cross(gh - elbow, g["EL"] - g["EM"]), gh - elbow),
+        "forearm": _frames(np.cross(elbow - wrist, g["RS"] - g["US"]), elbow - wrist),
+    }
     if without_hand:
-        notes.append("the hand markers are left out (the mapping's [markers] hand = false): wrist flexion and "
-                     "deviation set to 0")
+        notes.append(
+            "the hand markers are left out (the mapping's [markers] hand = false): wrist flexion and deviation set to 0"
+        )
     elif g["MCP2"] is not None and g["MCP5"] is not None:
         knuckles = (g["MCP2"] + g["MCP5"]) / 2
         out["hand"] = _frames(np.cross(wrist - knuckles, g["MCP2"] - g["MCP5"]), wrist - knuckles)
@@ -261,8 +287,13 @@ def joint_centres(markers: Markers, side: str = "right", up_axis: str = "+Z", ma
     return out
 
 
-def markers_to_task(markers: Markers, side: str | None = None, up_axis: str = "+Z", marker_names: dict | None = None,
-                    measurements: dict | None = None) -> TaskFile:
+def markers_to_task(
+    markers: Markers,
+    side: str | None = None,
+    up_axis: str = "+Z",
+    marker_names: dict | None = None,
+    measurements: dict | None = None,
+) -> TaskFile:
     """Task table (posture only, hand load 0) of one arm from marker trajectories, with the joint centres as the
     table ``joint_centres`` (m, model global axes). Frames with a gap in a needed marker are an error.
     ``marker_names`` and ``measurements``: as ``joint_centres``."""
@@ -271,8 +302,11 @@ def markers_to_task(markers: Markers, side: str | None = None, up_axis: str = "+
     frames = [c[k] for k in ("thorax", "humerus", "forearm", "hand") if k in c]
     degenerate = np.flatnonzero(~np.all([np.isfinite(f).all(axis=(1, 2)) for f in frames], axis=0))
     if len(degenerate):  # markers that coincide or lie on one line leave a segment without axes
-        raise InputError(f"{len(degenerate)} frames (first at {markers.time[degenerate[0]]:g} s) where the markers "
-                         "of a segment coincide or lie on one line: its axes are not defined", source=markers.source)
+        raise InputError(
+            f"{len(degenerate)} frames (first at {markers.time[degenerate[0]]:g} s) where the markers "
+            "of a segment coincide or lie on one line: its axes are not defined",
+            source=markers.source,
+        )
     rows, plane_hint = [], 0.0
     trunk = np.column_stack(trunk_angles_from_matrix(c["thorax"]))
     for i, t in enumerate(markers.time):
@@ -282,10 +316,16 @@ def markers_to_task(markers: Markers, side: str | None = None, up_axis: str = "+
         plane_hint = plane  # keeps the plane continuous through the hanging-arm singularity
         forearm_in_humerus = H.T @ (c["wrist"][i] - c["elbow"][i])
         elbow = np.arctan2(forearm_in_humerus[0], -forearm_in_humerus[1])
-        row = {"trunk_flexion_deg": flexion, "trunk_lateral_bend_deg": bend, "trunk_axial_rotation_deg": axial,
-               "shoulder_plane_of_elevation_deg": plane, "shoulder_elevation_deg": elevation,
-               "shoulder_axial_rotation_deg": rotation, "elbow_flexion_deg": elbow,
-               "forearm_pronation_deg": pronation_from_frames(H, elbow, F)}
+        row = {
+            "trunk_flexion_deg": flexion,
+            "trunk_lateral_bend_deg": bend,
+            "trunk_axial_rotation_deg": axial,
+            "shoulder_plane_of_elevation_deg": plane,
+            "shoulder_elevation_deg": elevation,
+            "shoulder_axial_rotation_deg": rotation,
+            "elbow_flexion_deg": elbow,
+            "forearm_pronation_deg": pronation_from_frames(H, elbow, F),
+        }
         if "hand" in c:
             row["wrist_flexion_deg"], row["wrist_deviation_deg"] = wrist_from_frames(F, c["hand"][i])
         row = {k: np.degrees(v) for k, v in row.items()}
@@ -296,8 +336,9 @@ def markers_to_task(markers: Markers, side: str | None = None, up_axis: str = "+
     notes = list(markers.notes) + c["notes"] + ["hand load 0: add it to the task"]
     _check_wrist(rows, c, markers)
     mirror = np.array([-1.0, 1.0, 1.0]) if side == "left" else np.ones(3)
-    centres = pd.DataFrame({f"{j}_{a}_m": c[j][:, k] * mirror[k] for j in ("gh", "elbow", "wrist")
-                            for k, a in enumerate("xyz")})
+    centres = pd.DataFrame(
+        {f"{j}_{a}_m": c[j][:, k] * mirror[k] for j in ("gh", "elbow", "wrist") for k, a in enumerate("xyz")}
+    )
     centres.insert(0, "time_s", markers.time)
     return TaskFile(task_from_rows(rows, markers.source, side), None, notes, {"joint_centres": centres})
 
@@ -305,8 +346,21 @@ def markers_to_task(markers: Markers, side: str | None = None, up_axis: str = "+
 #: pairs of marker roles a rigid segment keeps at a nearly constant distance; a frame where the distance differs
 #: from its median over the trial by more than LENGTH_TOLERANCE is a marker error of the pair (skin motion at the
 #: acromion moves the upper arm's by up to ~20 % in overhead motion)
-RIGID_PAIRS = (("IJ", "C7"), ("PX", "T8"), ("IJ", "PX"), ("AC", "EL"), ("EL", "EM"), ("EL", "RS"), ("EL", "US"),
-               ("RS", "US"), ("RS", "FIN"), ("US", "FIN"), ("MCP2", "MCP5"), ("RS", "MCP2"), ("US", "MCP5"))
+RIGID_PAIRS = (
+    ("IJ", "C7"),
+    ("PX", "T8"),
+    ("IJ", "PX"),
+    ("AC", "EL"),
+    ("EL", "EM"),
+    ("EL", "RS"),
+    ("EL", "US"),
+    ("RS", "US"),
+    ("RS", "FIN"),
+    ("US", "FIN"),
+    ("MCP2", "MCP5"),
+    ("RS", "MCP2"),
+    ("US", "MCP5"),
+)
 LENGTH_TOLERANCE = 0.25
 #: the longest gap (missing samples, or samples of a marker error) filled by linear interpolation, s
 MAX_FILL_S = 0.1
@@ -345,12 +399,17 @@ def _filled(need: dict, time: np.ndarray, labels: dict, source: str) -> tuple[di
         runs = _runs(mask)
         start, stop = max(runs, key=lambda r: time[r[1] - 1] - time[r[0]])
         if time[stop - 1] - time[start] > MAX_FILL_S or mask.all():
-            raise InputError(f"marker {labels[role]} has a gap or marker error from {time[start]:g} to "
-                             f"{time[stop - 1]:g} s, longer than {MAX_FILL_S:g} s: fill it before converting",
-                             source=source, field=labels[role])
+            raise InputError(
+                f"marker {labels[role]} has a gap or marker error from {time[start]:g} to "
+                f"{time[stop - 1]:g} s, longer than {MAX_FILL_S:g} s: fill it before converting",
+                source=source,
+                field=labels[role],
+            )
         out[role] = _interpolated(out[role], mask, time)
-        notes.append(f"marker {labels[role]}: {int(mask.sum())} frames (gaps or off its segment's length by more "
-                     f"than {LENGTH_TOLERANCE:.0%}, from {time[runs[0][0]]:g} s) filled by linear interpolation")
+        notes.append(
+            f"marker {labels[role]}: {int(mask.sum())} frames (gaps or off its segment's length by more "
+            f"than {LENGTH_TOLERANCE:.0%}, from {time[runs[0][0]]:g} s) filled by linear interpolation"
+        )
     return {role: out.get(role) for role in need}, notes
 
 
@@ -374,8 +433,11 @@ def _check_wrist(rows: list[dict], c: dict, markers: Markers) -> None:
         bad = np.flatnonzero((values < lo) | (values > hi))
         if len(bad):
             r = int(bad[0])
-            raise InputError(f"the hand markers give a {column.removesuffix('_deg').replace('_', ' ')} of "
-                             f"{values[r]:.1f} deg at {markers.time[r]:g} s (frame {r}; {len(bad)} frames outside "
-                             f"[{lo:g}, {hi:g}] deg): a marker error? Fix those frames, or leave the hand out with "
-                             "hand = false in the [markers] section of a --mapping file", source=markers.source,
-                             field=column)
+            raise InputError(
+                f"the hand markers give a {column.removesuffix('_deg').replace('_', ' ')} of "
+                f"{values[r]:.1f} deg at {markers.time[r]:g} s (frame {r}; {len(bad)} frames outside "
+                f"[{lo:g}, {hi:g}] deg): a marker error? Fix those frames, or leave the hand out with "
+                "hand = false in the [markers] section of a --mapping file",
+                source=markers.source,
+                field=column,
+            )

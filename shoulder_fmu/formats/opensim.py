@@ -12,7 +12,7 @@ from __future__ import annotations
 import itertools
 import pathlib
 import warnings
-from typing import Iterable, Iterator
+from collections.abc import Iterable, Iterator
 
 import numpy as np
 import pandas as pd
@@ -46,12 +46,20 @@ def _head(lines: Iterable[str], source: str) -> tuple[dict, int, list[str]]:
             names = _split(line)
             names = [n for n in names if n] if "," in line else names
             if not names or names[0].lower() != "time":
-                raise InputError(f"the first column is {names[0] if names else ''!r}: expected 'time'", source=source,
-                                 line=number, field="time")
+                raise InputError(
+                    f"the first column is {names[0] if names else ''!r}: expected 'time'",
+                    source=source,
+                    line=number,
+                    field="time",
+                )
             check_unique_columns(names, source, number)
             if header.get("nColumns", "").isdigit() and int(header["nColumns"]) != len(names):
-                raise InputError(f"the header says nColumns={header['nColumns']} but line {number} names {len(names)} "
-                                 "columns", source=source, line=number, field="nColumns")
+                raise InputError(
+                    f"the header says nColumns={header['nColumns']} but line {number} names {len(names)} columns",
+                    source=source,
+                    line=number,
+                    field="nColumns",
+                )
             return header, number, names
     if end is None:
         raise InputError("no 'endheader' line: expected an OpenSim .mot/.sto header", source=source)
@@ -82,7 +90,9 @@ def _rows_note(header: dict, rows: int) -> list[str]:
     return []
 
 
-def read_storage_parts(path: str | pathlib.Path, rows: int | None = None) -> tuple[dict, int, Iterator[pd.DataFrame], int]:
+def read_storage_parts(
+    path: str | pathlib.Path, rows: int | None = None
+) -> tuple[dict, int, Iterator[pd.DataFrame], int]:
     """``read_storage`` a part of ``rows`` (default task.PART_ROWS) rows at a time: the header's key=value pairs,
     the line number of the column names, the parts (``time_s`` and the file's columns) and the number of lines
     after the names. The rows are parsed by pandas' C parser; a file it cannot parse so (a field that is not a
@@ -109,8 +119,17 @@ def _storage_parts(path, header: dict, names_line: int, names: list[str], rows: 
     sep = "\t" if "\t" in line else "," if "," in line else r"\s+"
     columns, done = [TIME_COLUMN] + names[1:], 0
     try:
-        for part in pd.read_csv(path, sep=sep, skiprows=names_line, header=None, names=columns, dtype=float,
-                                chunksize=rows, skipinitialspace=True, encoding="latin-1"):
+        for part in pd.read_csv(
+            path,
+            sep=sep,
+            skiprows=names_line,
+            header=None,
+            names=columns,
+            dtype=float,
+            chunksize=rows,
+            skipinitialspace=True,
+            encoding="latin-1",
+        ):
             if not np.isfinite(part.to_numpy()).all():
                 break
             done += len(part)
@@ -160,7 +179,9 @@ def _task_inputs(table: pd.DataFrame, header: dict, source: str) -> pd.DataFrame
         elif bare in table:
             rows[column] = np.degrees(table[bare]) if radians and column.endswith("_deg") else table[bare]
     if not all(c in rows for c in REQUIRED_COLUMNS):
-        raise InputError("the columns are not task inputs (expected e.g. shoulder_plane_of_elevation_deg and "
-                         "shoulder_elevation_deg): map the file's coordinates with a joint mapping (--mapping)",
-                         source=source)
+        raise InputError(
+            "the columns are not task inputs (expected e.g. shoulder_plane_of_elevation_deg and "
+            "shoulder_elevation_deg): map the file's coordinates with a joint mapping (--mapping)",
+            source=source,
+        )
     return pd.DataFrame(rows)

@@ -30,7 +30,9 @@ def read_trc(path: str | pathlib.Path) -> Markers:
         raise InputError(f"the first line starts {lines[0][:20]!r}: expected 'PathFileType'", source=source, line=1)
     comma = "\t" not in lines[0]
     if len(lines) < 5:
-        raise InputError(f"{len(lines)} lines: a TRC file has 5 header lines before its data (truncated?)", source=source)
+        raise InputError(
+            f"{len(lines)} lines: a TRC file has 5 header lines before its data (truncated?)", source=source
+        )
     keys, values = _split(lines[1], comma), _split(lines[2], comma)
     header = dict(zip(keys, values))
     for key in ("DataRate", "NumMarkers", "Units"):
@@ -43,10 +45,16 @@ def read_trc(path: str | pathlib.Path) -> Markers:
     count = parse_number(header["NumMarkers"], source, 3, "NumMarkers")
     names = [n for n in _split(lines[3], comma)[2:] if n]
     if rate <= 0 or count != int(count) or count < 1:
-        raise InputError(f"DataRate {rate:g} and NumMarkers {count:g}: expected positive numbers", source=source, line=3)
+        raise InputError(
+            f"DataRate {rate:g} and NumMarkers {count:g}: expected positive numbers", source=source, line=3
+        )
     if len(names) != int(count):
-        raise InputError(f"{len(names)} marker names on line 4 but NumMarkers is {int(count)}", source=source, line=4,
-                         field="NumMarkers")
+        raise InputError(
+            f"{len(names)} marker names on line 4 but NumMarkers is {int(count)}",
+            source=source,
+            line=4,
+            field="NumMarkers",
+        )
     width = 2 + 3 * len(names)
     rows = [(n, _split(line, comma)) for n, line in enumerate(lines[5:], 6) if line.strip(" \t,")]
     if not rows:
@@ -56,8 +64,11 @@ def read_trc(path: str | pathlib.Path) -> Markers:
     for r, (n, fields) in enumerate(rows):
         fields = fields[:width] if all(f == "" for f in fields[width:]) else fields
         if len(fields) != width:
-            raise InputError(f"{len(fields)} fields, expected {width} (frame, time and x, y, z of {len(names)} "
-                             "markers)", source=source, line=n)
+            raise InputError(
+                f"{len(fields)} fields, expected {width} (frame, time and x, y, z of {len(names)} markers)",
+                source=source,
+                line=n,
+            )
         time[r] = parse_number(fields[1], source, n, "Time")
         for k, f in enumerate(fields[2:]):
             xyz[r, k // 3, k % 3] = np.nan if f == "" else parse_number(f, source, n, f"{names[k // 3]} {'XYZ'[k % 3]}")
@@ -73,13 +84,25 @@ def write_trc(markers: Markers, path: str | pathlib.Path, units: str = "mm", com
     path = pathlib.Path(path)
     sep = "," if comma else "\t"
     n, m = len(markers.time), len(markers.names)
-    lines = [sep.join(["PathFileType", "4", "(X/Y/Z)", path.name]),
-             sep.join(["DataRate", "CameraRate", "NumFrames", "NumMarkers", "Units", "OrigDataRate",
-                       "OrigDataStartFrame", "OrigNumFrames"]),
-             sep.join(f"{v}" for v in (f"{markers.rate:g}", f"{markers.rate:g}", n, m, units, f"{markers.rate:g}", 1, n)),
-             sep.join(["Frame#", "Time"] + [f for name in markers.names for f in (name, "", "")]),
-             sep.join(["", ""] + [f"{a}{k + 1}" for k in range(m) for a in "XYZ"]),
-             ""]
+    lines = [
+        sep.join(["PathFileType", "4", "(X/Y/Z)", path.name]),
+        sep.join(
+            [
+                "DataRate",
+                "CameraRate",
+                "NumFrames",
+                "NumMarkers",
+                "Units",
+                "OrigDataRate",
+                "OrigDataStartFrame",
+                "OrigNumFrames",
+            ]
+        ),
+        sep.join(f"{v}" for v in (f"{markers.rate:g}", f"{markers.rate:g}", n, m, units, f"{markers.rate:g}", 1, n)),
+        sep.join(["Frame#", "Time"] + [f for name in markers.names for f in (name, "", "")]),
+        sep.join(["", ""] + [f"{a}{k + 1}" for k in range(m) for a in "XYZ"]),
+        "",
+    ]
     scaled = markers.positions / UNITS[units]
     for i in range(n):
         values = ["" if np.isnan(v) else f"{v:.6f}" for v in scaled[i].ravel()]

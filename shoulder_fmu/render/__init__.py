@@ -11,7 +11,7 @@
 from __future__ import annotations
 
 import pathlib
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import pandas as pd
@@ -19,11 +19,28 @@ import pandas as pd
 from shoulder_fmu import _native as nat
 from shoulder_fmu.errors import InputError
 from shoulder_fmu.render.offscreen import OffscreenUnavailable
-from shoulder_fmu.render.scene import (GH_ARROW_MAX_M, HAND_ARROW_MAX_M, VIEWS, Figure, FrameState, Renderer,
-                                       arrow_scale, colormap_rgb)
+from shoulder_fmu.render.scene import (
+    GH_ARROW_MAX_M,
+    HAND_ARROW_MAX_M,
+    VIEWS,
+    Figure,
+    FrameState,
+    Renderer,
+    arrow_scale,
+    colormap_rgb,
+)
 
-__all__ = ["Figure", "FrameState", "FrameStates", "OffscreenUnavailable", "Renderer", "VIEWS", "colormap_rgb",
-           "frame_states", "write_png"]
+__all__ = [
+    "Figure",
+    "FrameState",
+    "FrameStates",
+    "OffscreenUnavailable",
+    "Renderer",
+    "VIEWS",
+    "colormap_rgb",
+    "frame_states",
+    "write_png",
+]
 
 ACTIVATION_COLUMNS = [f"activation_{m}" for m in nat.MUSCLES]
 GH_FORCE_COLUMNS = ["gh_force_x_N", "gh_force_y_N", "gh_force_z_N"]
@@ -48,8 +65,14 @@ def _finite_columns(table: pd.DataFrame, columns: list[str], source: str) -> np.
     return values
 
 
-def frame_states(task: pd.DataFrame, subject, options=None, result: pd.DataFrame | None = None,
-                 source: str = "task", frames: Sequence[int] | None = None) -> FrameStates:
+def frame_states(
+    task: pd.DataFrame,
+    subject,
+    options=None,
+    result: pd.DataFrame | None = None,
+    source: str = "task",
+    frames: Sequence[int] | None = None,
+) -> FrameStates:
     """What to draw for every frame of ``task`` (a task table, validated here unless it is a ValidatedTask:
     ``task.checked_task``, which it passes to ``geometry.compute``), or for the ``frames`` given (indices: a
     long recording's geometry is computed only where it is drawn): the geometry from the core for
@@ -77,8 +100,9 @@ def frame_states(task: pd.DataFrame, subject, options=None, result: pd.DataFrame
     activation = gh_force = None
     if result is not None:
         if len(result) != len(task):
-            raise InputError(f"{len(result)} result rows for {len(task)} task frames: expected one row per frame",
-                             source=source)
+            raise InputError(
+                f"{len(result)} result rows for {len(task)} task frames: expected one row per frame", source=source
+            )
         if set(ACTIVATION_COLUMNS) <= set(result.columns):
             activation = _finite_columns(result, ACTIVATION_COLUMNS, "results")
         if set(GH_FORCE_COLUMNS) <= set(result.columns):
@@ -90,13 +114,23 @@ def frame_states(task: pd.DataFrame, subject, options=None, result: pd.DataFrame
     for i, f in zip(drawn, records):
         paths = tuple(f["muscle_path"][m, : f["muscle_npath"][m]] for m in range(len(nat.MUSCLES)))
         grip = f["body_p"][hand] - hand_length * f["body_R"][hand][:, 1]  # the core's grip centre (kinematics.c)
-        states.append(FrameState(
-            body_R=f["body_R"], body_p=f["body_p"], muscle_paths=paths, glenoid_R=f["glenoid_R"],
-            glenoid_centre=f["glenoid_centre"], grip=grip, hand_force=hand_force[i],
-            activation=None if activation is None else activation[i],
-            gh_force=None if gh_force is None else gh_force[i],
-            stability_multiplier=options.stability_multiplier, side=side, gh_arrow_m_per_N=gh_scale,
-            hand_arrow_m_per_N=hand_scale))
+        states.append(
+            FrameState(
+                body_R=f["body_R"],
+                body_p=f["body_p"],
+                muscle_paths=paths,
+                glenoid_R=f["glenoid_R"],
+                glenoid_centre=f["glenoid_centre"],
+                grip=grip,
+                hand_force=hand_force[i],
+                activation=None if activation is None else activation[i],
+                gh_force=None if gh_force is None else gh_force[i],
+                stability_multiplier=options.stability_multiplier,
+                side=side,
+                gh_arrow_m_per_N=gh_scale,
+                hand_arrow_m_per_N=hand_scale,
+            )
+        )
     return FrameStates(states, g.frames[0], time_s)
 
 
@@ -106,4 +140,6 @@ def write_png(path: str | pathlib.Path, image: np.ndarray) -> pathlib.Path:
 
     from shoulder_fmu.writers import write_atomically
 
-    return write_atomically(path, lambda tmp: Image.fromarray(np.asarray(image, dtype=np.uint8)).save(tmp, format="PNG"))
+    return write_atomically(
+        path, lambda tmp: Image.fromarray(np.asarray(image, dtype=np.uint8)).save(tmp, format="PNG")
+    )

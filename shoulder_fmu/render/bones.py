@@ -151,7 +151,9 @@ def fit_bones(bones: dict[str, Surface], model_landmarks: dict[str, np.ndarray])
     thorax = similarity(clavicle_scale, np.eye(3), np.zeros(3))
 
     names = ("ac", "gh", "ai", "coracoid")
-    scapula, residual = fit_similarity(np.array([mesh[n] for n in names]), np.array([model_landmarks[n] for n in names]))
+    scapula, residual = fit_similarity(
+        np.array([mesh[n] for n in names]), np.array([model_landmarks[n] for n in names])
+    )
 
     def long_bone(distal_mesh, distal_model):
         scale = float(np.linalg.norm(distal_model) / np.linalg.norm(distal_mesh))
@@ -160,8 +162,10 @@ def fit_bones(bones: dict[str, Surface], model_landmarks: dict[str, np.ndarray])
     humerus = long_bone(mesh["elbow"], model_landmarks["elbow"])
     forearm = long_bone(mesh["wrist"], model_landmarks["wrist"])
     by_body = {"thorax": thorax, "clavicle": clavicle, "scapula": scapula, "humerus": humerus, "forearm": forearm}
-    return BoneFit(placement={name: by_body[body] for name, body in BONE_BODY.items()},
-                   scapula_residual_m=dict(zip(names, map(float, residual))))
+    return BoneFit(
+        placement={name: by_body[body] for name, body in BONE_BODY.items()},
+        scapula_residual_m=dict(zip(names, map(float, residual))),
+    )
 
 
 def to_body(R: np.ndarray, p: np.ndarray, point: np.ndarray) -> np.ndarray:
@@ -186,4 +190,3 @@ def model_landmarks(frame) -> dict[str, np.ndarray]:
         "elbow": to_body(*b["humerus"], frame["elbow"]),
         "wrist": to_body(*b["forearm"], frame["wrist"]),
     }
-

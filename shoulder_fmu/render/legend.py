@@ -51,8 +51,14 @@ class Sizes:
     def of(cls, width: int, height: int, caption: bool) -> Sizes:
         unit = min(width, height)
         size = max(10, int(0.028 * unit))
-        return cls(caption=size + 10 if caption else 0, legend=max(40, int(0.09 * height)), title=size + 8,
-                   margin=max(4, int(MARGIN_SHARE * unit)), font=size, label_font=max(9, int(0.8 * size)))
+        return cls(
+            caption=size + 10 if caption else 0,
+            legend=max(40, int(0.09 * height)),
+            title=size + 8,
+            margin=max(4, int(MARGIN_SHARE * unit)),
+            font=size,
+            label_font=max(9, int(0.8 * size)),
+        )
 
 
 def _groups(n: int):
@@ -90,8 +96,11 @@ def fit_layout(extents: list[tuple[float, float]], width: int, height: int, size
                 best = (scale, arrangement, groups)
     pixels_per_metre, arrangement, groups = best
     if pixels_per_metre * min(min(e) for e in ext) < 1:
-        raise InputError(f"image size {width}x{height}: no room for {len(ext)} view(s) with their titles and the "
-                         "legend: expected a larger picture", field="size")
+        raise InputError(
+            f"image size {width}x{height}: no room for {len(ext)} view(s) with their titles and the "
+            "legend: expected a larger picture",
+            field="size",
+        )
     w = [int(pixels_per_metre * e[0]) + pad for e in ext]
     h = [int(pixels_per_metre * e[1]) + pad for e in ext]
     cells = [None] * len(ext)
@@ -139,8 +148,9 @@ def _place(free: np.ndarray, anchor, text_w: int, text_h: int, taken: list, inse
     return None
 
 
-def legend_strip(width: int, height: int, over_rgb, gradient_rgb: np.ndarray, symbols: list[tuple[str, tuple]],
-                 title: str) -> Image.Image:
+def legend_strip(
+    width: int, height: int, over_rgb, gradient_rgb: np.ndarray, symbols: list[tuple[str, tuple]], title: str
+) -> Image.Image:
     """The key under the views: colour bar 0-100 % (``gradient_rgb`` (k, 3) in [0, 1]), the over-capacity swatch,
     then each symbol (label, RGB in [0, 1]) as a short bar."""
     strip = Image.new("RGB", (width, height), (255, 255, 255))
@@ -158,8 +168,9 @@ def legend_strip(width: int, height: int, over_rgb, gradient_rgb: np.ndarray, sy
         x = margin + int(value / 100 * (bar_w - 1))
         draw.line([(x, bar_y + bar_h), (x, bar_y + bar_h + 3)], fill=TEXT_RGB)
         label = f"{value}"
-        draw.text((x - draw.textlength(label, font=text_font) / 2, bar_y + bar_h + 4), label, fill=TEXT_RGB,
-                  font=text_font)
+        draw.text(
+            (x - draw.textlength(label, font=text_font) / 2, bar_y + bar_h + 4), label, fill=TEXT_RGB, font=text_font
+        )
     x = margin + bar_w + size
     over = tuple(int(255 * c) for c in over_rgb)
     draw.rectangle([x, bar_y, x + bar_h * 2, bar_y + bar_h], fill=over)

@@ -64,8 +64,12 @@ def tubes(polylines, radius, sides: int = 8):
         count += k * sides
     if not vertices:
         return np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3), dtype=np.uint32), np.zeros(0, dtype=int)
-    return (np.concatenate(vertices), np.concatenate(normals), np.concatenate(triangles).astype(np.uint32),
-            np.concatenate(owner))
+    return (
+        np.concatenate(vertices),
+        np.concatenate(normals),
+        np.concatenate(triangles).astype(np.uint32),
+        np.concatenate(owner),
+    )
 
 
 def _cone_surface(apex, base_centre, radius, sides):

@@ -40,7 +40,8 @@ def choose_platform(find_library=ctypes.util.find_library, has_symbol=_has_symbo
         return "egl"
     raise OffscreenUnavailable(
         "no off-screen OpenGL found: install OSMesa (Debian: apt-get install libosmesa6) or EGL "
-        "(apt-get install libegl1 libegl-mesa0), or set PYOPENGL_PLATFORM")
+        "(apt-get install libegl1 libegl-mesa0), or set PYOPENGL_PLATFORM"
+    )
 
 
 def import_pyrender():
@@ -48,8 +49,10 @@ def import_pyrender():
     if "OpenGL" not in sys.modules:
         os.environ[PLATFORM_VARIABLE] = choose_platform()
     elif not os.environ.get(PLATFORM_VARIABLE):
-        raise OffscreenUnavailable("OpenGL was imported before the renderer chose an off-screen platform: "
-                                   "set PYOPENGL_PLATFORM=osmesa (or egl)")
+        raise OffscreenUnavailable(
+            "OpenGL was imported before the renderer chose an off-screen platform: "
+            "set PYOPENGL_PLATFORM=osmesa (or egl)"
+        )
     try:
         import pyrender
     except ImportError as exc:
@@ -86,7 +89,8 @@ def offscreen_renderer(width: int, height: int):
     try:
         renderer = pyrender.OffscreenRenderer(width, height)
     except Exception as exc:  # the platform's own errors (OSMesa/EGL context creation) have no common base
-        raise OffscreenUnavailable(f"cannot create a {os.environ.get(PLATFORM_VARIABLE)} OpenGL context "
-                                   f"({exc.__class__.__name__}: {exc})") from None
+        raise OffscreenUnavailable(
+            f"cannot create a {os.environ.get(PLATFORM_VARIABLE)} OpenGL context ({exc.__class__.__name__}: {exc})"
+        ) from None
     renderer._renderer._program_cache = _context_free_program_cache(pyrender)
     return renderer

@@ -9,9 +9,9 @@ import pathlib
 
 import numpy as np
 
+from shoulder_fmu._native import BODIES
 from shoulder_fmu.errors import InputError
 from shoulder_fmu.render import legend, meshes
-from shoulder_fmu._native import BODIES
 from shoulder_fmu.render.bones import BONE_BODY, fit_bones, load_bones, model_landmarks
 from shoulder_fmu.render.offscreen import import_pyrender, offscreen_renderer
 from shoulder_fmu.render.vtp import Surface
@@ -28,8 +28,14 @@ VIEW_TITLES = {"front": "front", "back": "back", "side": "{side} side", "top": "
 #: The activation scale (share of capacity -> colour): light grey at rest, through yellow and orange to dark red
 #: at 100 %, darker all the way, so that it prints as light to dark in grey and an idle muscle recedes against the
 #: bones while a loaded one stands out (ColorBrewer YlOrRd, Harrower & Brewer 2003, with a grey start).
-ACTIVATION_COLOURS = ((0.0, "#e8e8e8"), (0.03, "#fed976"), (0.15, "#fd8d3c"), (0.35, "#e31a1c"), (0.6, "#bd0026"),
-                      (1.0, "#4a0013"))
+ACTIVATION_COLOURS = (
+    (0.0, "#e8e8e8"),
+    (0.03, "#fed976"),
+    (0.15, "#fd8d3c"),
+    (0.35, "#e31a1c"),
+    (0.6, "#bd0026"),
+    (1.0, "#4a0013"),
+)
 OVER_CAPACITY_RGB = (0.03, 0.19, 0.42)  # dark blue: above 100 % of capacity, beyond the colour scale
 NO_ACTIVATION_RGB = (0.55, 0.55, 0.6)  # activations not available
 BONE_RGB = (0.90, 0.88, 0.83)
@@ -185,10 +191,12 @@ class Renderer:
         bones = load_bones(bones_dir)
         self.fit = fit_bones(bones, model_landmarks(fit_frame))
         ribs_y = bones["ground_ribs.vtp"].vertices[:, 1]
-        bones["ground_spine.vtp"] = _clip(bones["ground_spine.vtp"], 1, ribs_y.min() - SPINE_BELOW_RIBS_M,
-                                          ribs_y.max() + SPINE_ABOVE_RIBS_M)
-        self._bones = {name: (surface, _vertex_normals(surface.vertices, surface.triangles))
-                       for name, surface in bones.items()}
+        bones["ground_spine.vtp"] = _clip(
+            bones["ground_spine.vtp"], 1, ribs_y.min() - SPINE_BELOW_RIBS_M, ribs_y.max() + SPINE_ABOVE_RIBS_M
+        )
+        self._bones = {
+            name: (surface, _vertex_normals(surface.vertices, surface.triangles)) for name, surface in bones.items()
+        }
         # per image size: the GL context and the bone meshes uploaded to it (a mesh lives in one context)
         self._contexts: dict[tuple[int, int], tuple[object, dict]] = {}
 
@@ -243,8 +251,15 @@ class Renderer:
         apex = state.glenoid_centre
         cone = meshes.stability_cone(apex, edges, CONE_HEIGHT_M * s)
         drawn.append((*cone, CONE_RGB, None, CONE_ALPHA, True))
-        drawn.append((*meshes.tubes(meshes.cone_rim(apex, edges, CONE_HEIGHT_M * s), 0.0006 * s, sides=6)[:3],
-                      CONE_RGB, None, 1.0, True))
+        drawn.append(
+            (
+                *meshes.tubes(meshes.cone_rim(apex, edges, CONE_HEIGHT_M * s), 0.0006 * s, sides=6)[:3],
+                CONE_RGB,
+                None,
+                1.0,
+                True,
+            )
+        )
         labels = []
         gh = 0.0 if state.gh_force is None else float(np.linalg.norm(state.gh_force))
         if gh > 1.0:
@@ -262,8 +277,13 @@ class Renderer:
         return _Content(drawn, poses, np.vstack(points), labels)
 
     # ---- framing and rendering ---------------------------------------------------------------------------
-    def render(self, state: FrameState, view: str = "front", size: tuple[int, int] = (800, 600),
-               focus: np.ndarray | None = None) -> np.ndarray:
+    def render(
+        self,
+        state: FrameState,
+        view: str = "front",
+        size: tuple[int, int] = (800, 600),
+        focus: np.ndarray | None = None,
+    ) -> np.ndarray:
         """One view as an (height, width, 3) uint8 RGB array (no legend), everything drawn inside a margin.
         ``focus`` (k, 3): points to frame instead (e.g. those of a whole task, to keep the framing fixed)."""
         check_views([view])
@@ -292,18 +312,32 @@ class Renderer:
         scene.add(pr.DirectionalLight(color=np.ones(3), intensity=0.9), pose=_pose("top", state.side, centre, 2.0))
         for vertices, normals, triangles, rgb, colours, alpha, on_top in content.meshes:
             # matte, so the lights do not wash the activation colours out
-            material = pr.MetallicRoughnessMaterial(baseColorFactor=(*rgb, alpha), metallicFactor=0.0,
-                                                    roughnessFactor=1.0, doubleSided=True,
-                                                    alphaMode="BLEND" if alpha < 1 else "OPAQUE")
-            primitive = pr.Primitive(positions=vertices.astype(np.float32), normals=normals.astype(np.float32),
-                                     indices=triangles, material=material,
-                                     color_0=None if colours is None else colours.astype(np.float32))
+            material = pr.MetallicRoughnessMaterial(
+                baseColorFactor=(*rgb, alpha),
+                metallicFactor=0.0,
+                roughnessFactor=1.0,
+                doubleSided=True,
+                alphaMode="BLEND" if alpha < 1 else "OPAQUE",
+            )
+            primitive = pr.Primitive(
+                positions=vertices.astype(np.float32),
+                normals=normals.astype(np.float32),
+                indices=triangles,
+                material=material,
+                color_0=None if colours is None else colours.astype(np.float32),
+            )
             scene.add(pr.Mesh([primitive], always_on_top=on_top))
         colour, _ = context.render(scene)
         return colour[:, :, :3].copy()
 
-    def figure(self, state: FrameState, views=("front", "side", "top"), size: tuple[int, int] = (800, 600),
-               focus: np.ndarray | None = None, caption: str | None = None) -> Figure:
+    def figure(
+        self,
+        state: FrameState,
+        views=("front", "side", "top"),
+        size: tuple[int, int] = (800, 600),
+        focus: np.ndarray | None = None,
+        caption: str | None = None,
+    ) -> Figure:
         """Several views at one scale, each cell sized to its drawing and framed with a margin, titled, the
         arrows' values written beside them where nothing is drawn, with the legend (and ``caption`` above)."""
         width, height = _check_size(size)
@@ -319,18 +353,27 @@ class Renderer:
             # resize one, and a context per cell size would be made anew for nearly every frame)
             full = self._draw(content, state, view, frame, (width, height), metres_per_pixel)
             left, top = (width - w) // 2, (height - h) // 2
-            pixels = np.ascontiguousarray(full[top:top + h, left:left + w])
-            anchors = [(text, frame.to_pixels(point[None], view, state.side, (width, height), metres_per_pixel)[0]
-                        - (left, top))
-                       for text, point in content.labels]
+            pixels = np.ascontiguousarray(full[top : top + h, left : left + w])
+            anchors = [
+                (
+                    text,
+                    frame.to_pixels(point[None], view, state.side, (width, height), metres_per_pixel)[0] - (left, top),
+                )
+                for text, point in content.labels
+            ]
             drawings.append((VIEW_TITLES[view].format(side=state.side), (x, y, w, h), pixels, anchors))
         activation_known = state.activation is not None
         key = legend.legend_strip(
-            width, sizes.legend, OVER_CAPACITY_RGB, colormap_rgb(np.linspace(0, 1, 256)),
+            width,
+            sizes.legend,
+            OVER_CAPACITY_RGB,
+            colormap_rgb(np.linspace(0, 1, 256)),
             symbols=([("GH contact force (humerus on glenoid), N", GH_ARROW_RGB)] if state.gh_force is not None else [])
             + [("GH stability cone: the force must stay inside", CONE_RGB), ("hand load, N", HAND_ARROW_RGB)],
-            title="muscle load, % of capacity (line width grows with it)" if activation_known
-            else "muscle activation: not computed (grey lines)")
+            title="muscle load, % of capacity (line width grows with it)"
+            if activation_known
+            else "muscle activation: not computed (grey lines)",
+        )
         image, placed = legend.compose(drawings, width, height, sizes, key, caption)
         return Figure(image, [(view, cell, mask, labels) for view, (cell, mask, labels) in zip(views, placed)])
 
@@ -339,11 +382,19 @@ class Renderer:
             pr = self._pyrender
             meshes_here = {}
             for name, (surface, normals) in self._bones.items():
-                material = pr.MetallicRoughnessMaterial(baseColorFactor=(*BONE_RGB, 1.0), metallicFactor=0.0,
-                                                        roughnessFactor=0.8, doubleSided=True)
-                meshes_here[name] = pr.Mesh([pr.Primitive(positions=surface.vertices.astype(np.float32),
-                                                          normals=normals, indices=surface.triangles,
-                                                          material=material)])
+                material = pr.MetallicRoughnessMaterial(
+                    baseColorFactor=(*BONE_RGB, 1.0), metallicFactor=0.0, roughnessFactor=0.8, doubleSided=True
+                )
+                meshes_here[name] = pr.Mesh(
+                    [
+                        pr.Primitive(
+                            positions=surface.vertices.astype(np.float32),
+                            normals=normals,
+                            indices=surface.triangles,
+                            material=material,
+                        )
+                    ]
+                )
             self._contexts[(width, height)] = (offscreen_renderer(width, height), meshes_here)
         return self._contexts[(width, height)]
 
@@ -363,8 +414,12 @@ def check_views(views) -> list[str]:
     views = list(views)
     unknown = [v for v in views if v not in VIEWS]
     if unknown or not views:
-        raise InputError(f"unknown view {unknown[0]!r}: expected one or more of {', '.join(VIEWS)}" if unknown else
-                         f"no view given: expected one or more of {', '.join(VIEWS)}", field="views")
+        raise InputError(
+            f"unknown view {unknown[0]!r}: expected one or more of {', '.join(VIEWS)}"
+            if unknown
+            else f"no view given: expected one or more of {', '.join(VIEWS)}",
+            field="views",
+        )
     return views
 
 

@@ -22,17 +22,38 @@ from shoulder_fmu.report import charts, summary
 from shoulder_fmu.report.summary import Thresholds
 from shoulder_fmu.run_summary import MARGIN_TOLERANCE
 
-__all__ = ["PICTURE_SIZE", "RESULT_COLUMNS", "ReportInfo", "Thresholds", "build_report", "picture_caption",
-           "render_frame"]
+__all__ = [
+    "PICTURE_SIZE",
+    "RESULT_COLUMNS",
+    "ReportInfo",
+    "Thresholds",
+    "build_report",
+    "picture_caption",
+    "render_frame",
+]
 
 DEFAULT_VIEWS = ("front", "side", "top")
 #: Every result column a report reads (of a long result file, only these are read).
-RESULT_COLUMNS = ["time_s", *summary.ACTIVATION_COLUMNS,
-                  *[f"{joint}_{kind}moment_{axis}_Nm" for joint in ("shoulder", "elbow") for kind in ("", "static_")
-                    for axis in "xyz"],
-                  "gh_force_N", "gh_compression_N", "gh_stability_margin", "gh_force_x_N", "gh_force_y_N",
-                  "gh_force_z_N", "capacity_exceeded", *[f"{joint}_force_{axis}_N" for joint in ("sc", "ac") for axis in "xyz"],
-                  "scapulothoracic_superior_N", "scapulothoracic_inferior_N"]
+RESULT_COLUMNS = [
+    "time_s",
+    *summary.ACTIVATION_COLUMNS,
+    *[
+        f"{joint}_{kind}moment_{axis}_Nm"
+        for joint in ("shoulder", "elbow")
+        for kind in ("", "static_")
+        for axis in "xyz"
+    ],
+    "gh_force_N",
+    "gh_compression_N",
+    "gh_stability_margin",
+    "gh_force_x_N",
+    "gh_force_y_N",
+    "gh_force_z_N",
+    "capacity_exceeded",
+    *[f"{joint}_force_{axis}_N" for joint in ("sc", "ac") for axis in "xyz"],
+    "scapulothoracic_superior_N",
+    "scapulothoracic_inferior_N",
+]
 #: Pixels of the report's picture: sharp at the page width (about 170 mm) when printed at 200 dpi.
 PICTURE_SIZE = (1400, 1050)
 
@@ -66,32 +87,48 @@ def _frames_text(task: pd.DataFrame, axis: summary.TaskAxis) -> str:
 def _header(info: ReportInfo, subject, options, task: pd.DataFrame, exposure: summary.Exposure):
     import shoulder_fmu
 
-    rows = [("Task", info.task_name), ("Analyst", info.analyst or "—"), ("Company", info.company or "—"),
-            ("Date", info.date), ("Subject", _subject_text(subject)), ("Arm", options.side),
-            ("Mode", "dynamic (inertia included)" if options.dynamics else "static"),
-            ("Muscle stress", f"{options.specific_tension_N_per_cm2:g} N/cm² × strength {options.strength_scale:g}"),
-            ("Stability ϑ", f"{options.stability_multiplier:g}"),
-            ("Frames", _frames_text(task, exposure.axis)),
-            ("Exposure", exposure.task_words()),
-            ("Software", f"shoulder-fmu {shoulder_fmu.__version__} (native core {nat.sm_version().decode()})")]
+    rows = [
+        ("Task", info.task_name),
+        ("Analyst", info.analyst or "—"),
+        ("Company", info.company or "—"),
+        ("Date", info.date),
+        ("Subject", _subject_text(subject)),
+        ("Arm", options.side),
+        ("Mode", "dynamic (inertia included)" if options.dynamics else "static"),
+        ("Muscle stress", f"{options.specific_tension_N_per_cm2:g} N/cm² × strength {options.strength_scale:g}"),
+        ("Stability ϑ", f"{options.stability_multiplier:g}"),
+        ("Frames", _frames_text(task, exposure.axis)),
+        ("Exposure", exposure.task_words()),
+        ("Software", f"shoulder-fmu {shoulder_fmu.__version__} (native core {nat.sm_version().decode()})"),
+    ]
     if info.comments:
         rows.append(("Comments", info.comments))
     return rows
 
 
-def _findings(task: pd.DataFrame, result: pd.DataFrame, exposure: summary.Exposure, frame: int, rule: str,
-              muscles: pd.DataFrame | None, thresholds: Thresholds) -> list[str]:
+def _findings(
+    task: pd.DataFrame,
+    result: pd.DataFrame,
+    exposure: summary.Exposure,
+    frame: int,
+    rule: str,
+    muscles: pd.DataFrame | None,
+    thresholds: Thresholds,
+) -> list[str]:
     axis = exposure.axis
     moment = np.linalg.norm(result[summary.MOMENT_COLUMNS].to_numpy(dtype=float), axis=1)
     posture = task.iloc[frame]
     load = np.linalg.norm(task[summary.HAND_FORCE_COLUMNS].to_numpy(dtype=float), axis=1)
     others = ", ".join(f"--critical {r}" for r in summary.CRITICAL_RULES if r != rule)
-    lines = [f"<b>Critical frame</b>, the frame of {summary.CRITICAL_RULES[rule]} ({others} choose another rule): "
-             f"{axis.where(frame)}; posture: plane of elevation "
-             f"{posture.shoulder_plane_of_elevation_deg:.0f}°, elevation {posture.shoulder_elevation_deg:.0f}°, elbow "
-             f"flexion {posture.elbow_flexion_deg:.0f}°, hand load {load[frame]:.0f} N.",
-             f"Hand load {load.min():.0f} N throughout the task." if round(load.min()) == round(load.max()) else
-             f"Hand load {load.min():.0f}–{load.max():.0f} N over the task."]
+    lines = [
+        f"<b>Critical frame</b>, the frame of {summary.CRITICAL_RULES[rule]} ({others} choose another rule): "
+        f"{axis.where(frame)}; posture: plane of elevation "
+        f"{posture.shoulder_plane_of_elevation_deg:.0f}°, elevation {posture.shoulder_elevation_deg:.0f}°, elbow "
+        f"flexion {posture.elbow_flexion_deg:.0f}°, hand load {load[frame]:.0f} N.",
+        f"Hand load {load.min():.0f} N throughout the task."
+        if round(load.min()) == round(load.max())
+        else f"Hand load {load.min():.0f}–{load.max():.0f} N over the task.",
+    ]
     k = int(np.argmax(moment))
     lines.append(f"Largest external shoulder moment: {moment[k]:.1f} N·m at {axis.at(k)}.")
     if "gh_force_N" in result.columns:
@@ -100,20 +137,28 @@ def _findings(task: pd.DataFrame, result: pd.DataFrame, exposure: summary.Exposu
     if "gh_stability_margin" in result.columns:
         margin = result["gh_stability_margin"].to_numpy()
         m = int(np.argmin(margin))
-        where = ("inside the stability cone" if margin[m] >= -MARGIN_TOLERANCE
-                 else "OUTSIDE the stability cone (dislocation risk)")
+        where = (
+            "inside the stability cone"
+            if margin[m] >= -MARGIN_TOLERANCE
+            else "OUTSIDE the stability cone (dislocation risk)"
+        )
         lines.append(f"Smallest GH stability margin: {margin[m]:.2f} at {axis.at(m)}, {where}.")
     if "capacity_exceeded" in result.columns:
         beyond = np.flatnonzero(result["capacity_exceeded"].to_numpy() > 0.5)
-        lines.append(f"Frames beyond the worker's capacity: {len(beyond)} of {len(result)}, the first at "
-                     f"{axis.at(int(beyond[0]))}." if len(beyond) else
-                     "Every frame is within the worker's muscle capacity.")
+        lines.append(
+            f"Frames beyond the worker's capacity: {len(beyond)} of {len(result)}, the first at "
+            f"{axis.at(int(beyond[0]))}."
+            if len(beyond)
+            else "Every frame is within the worker's muscle capacity."
+        )
     if muscles is None:
         lines.append("Muscle forces are not in the result table: no muscle table, lines of action drawn grey.")
         return lines
     top = muscles.iloc[int(np.argmax(muscles["peak_pct"]))]
-    lines.append(f"Most loaded muscle element: {top.element}, {top.peak_pct:.1f} % of capacity at "
-                 f"{axis.at(int(top.peak_frame))}.")
+    lines.append(
+        f"Most loaded muscle element: {top.element}, {top.peak_pct:.1f} % of capacity at "
+        f"{axis.at(int(top.peak_frame))}."
+    )
     lines.append(f"<b>Exposure</b>: {exposure.task_words()}. Flags follow {exposure.rule_words(thresholds)}.")
     context = f"{exposure.task_words()}, {'sustained-work' if exposure.sustained else 'peak'} rule"
     for flag in ("over capacity", "high", "caution"):
@@ -159,8 +204,11 @@ NOTES = [
 def picture_caption(result: pd.DataFrame, axis: summary.TaskAxis, frame: int, rule: str | None) -> str:
     """'Critical frame (the peak GH contact force): t = 1.40 s (frame 70), GH force 1186 N', or 'Frame 3: ...'
     for a frame chosen by index (``rule`` None)."""
-    text = (f"Critical frame ({summary.CRITICAL_RULES[rule]}): {axis.where(frame)}" if rule else
-            f"Frame {frame}" + ("" if axis.kind == "frame" else f": {axis.at(frame)}"))
+    text = (
+        f"Critical frame ({summary.CRITICAL_RULES[rule]}): {axis.where(frame)}"
+        if rule
+        else f"Frame {frame}" + ("" if axis.kind == "frame" else f": {axis.at(frame)}")
+    )
     if "gh_force_N" in result.columns:
         text += f", GH force {result['gh_force_N'].iloc[frame]:.0f} N"
     return text
@@ -172,8 +220,17 @@ def _trimmed(picture: np.ndarray, margin: int = 8) -> np.ndarray:
     return picture[: min(len(picture), drawn[-1] + 1 + margin)] if len(drawn) else picture
 
 
-def render_frame(task, result, subject, options, frame: int, views=DEFAULT_VIEWS, size=PICTURE_SIZE,
-                 bones_dir=None, caption: str | None = None) -> np.ndarray:
+def render_frame(
+    task,
+    result,
+    subject,
+    options,
+    frame: int,
+    views=DEFAULT_VIEWS,
+    size=PICTURE_SIZE,
+    bones_dir=None,
+    caption: str | None = None,
+) -> np.ndarray:
     """The picture of one frame (views with legend, ``caption`` above) as an RGB array."""
     from shoulder_fmu import render
     from shoulder_fmu.render.scene import check_views
@@ -184,10 +241,22 @@ def render_frame(task, result, subject, options, frame: int, views=DEFAULT_VIEWS
         return renderer.figure(states[0], views, size, caption=caption).image
 
 
-def build_report(task: pd.DataFrame, result: pd.DataFrame, subject, options, path, info: ReportInfo = ReportInfo(),
-                 thresholds: Thresholds = Thresholds(), views=DEFAULT_VIEWS, png_path=None, bones_dir=None,
-                 picture_size=PICTURE_SIZE, frame: int | None = None, critical: str = "gh",
-                 source: str = "results") -> pathlib.Path:
+def build_report(
+    task: pd.DataFrame,
+    result: pd.DataFrame,
+    subject,
+    options,
+    path,
+    info: ReportInfo = ReportInfo(),
+    thresholds: Thresholds = Thresholds(),
+    views=DEFAULT_VIEWS,
+    png_path=None,
+    bones_dir=None,
+    picture_size=PICTURE_SIZE,
+    frame: int | None = None,
+    critical: str = "gh",
+    source: str = "results",
+) -> pathlib.Path:
     """Write the PDF report of ``result`` (a result table of ``task``, same frames) to ``path``; with ``png_path``
     also the picture as PNG. The picture shows ``frame`` (index), by default the critical frame by the rule
     ``critical`` (a key of ``summary.CRITICAL_RULES``). Returns the PDF path."""
@@ -204,8 +273,11 @@ def build_report(task: pd.DataFrame, result: pd.DataFrame, subject, options, pat
     task = checked_task(task, "task")  # once: the picture's geometry takes it as it is
     summary.check_result(result, source)
     if len(result) != len(task) or not np.allclose(result["time_s"], task["time_s"]):
-        raise InputError(f"{len(result)} result rows for {len(task)} task frames, or different times: expected the "
-                         "result of this task", source=source)
+        raise InputError(
+            f"{len(result)} result rows for {len(task)} task frames, or different times: expected the "
+            "result of this task",
+            source=source,
+        )
     exposure = summary.exposure(task, info.work_period_h)
     axis = exposure.axis
     muscles = summary.muscle_table(result, thresholds, exposure) if summary.has_activations(result) else None
@@ -215,36 +287,72 @@ def build_report(task: pd.DataFrame, result: pd.DataFrame, subject, options, pat
     picture = render_frame(task, result, subject, options, shown, views, picture_size, bones_dir, caption)
 
     if muscles is not None:
-        muscle_note = (f"{exposure.task_words().capitalize()}: flags follow {exposure.rule_words(thresholds)}; over "
-                       "capacity above 100 %. The rule column names the level each flagged muscle reached."
-                       + (" Median and 90 % level: the loads each muscle stays below for 50 % and 90 % of the task's "
-                          "time (Jonsson's median and peak load levels)." if axis.kind == "time" else ""))
+        muscle_note = (
+            f"{exposure.task_words().capitalize()}: flags follow {exposure.rule_words(thresholds)}; over "
+            "capacity above 100 %. The rule column names the level each flagged muscle reached."
+            + (
+                " Median and 90 % level: the loads each muscle stays below for 50 % and 90 % of the task's "
+                "time (Jonsson's median and peak load levels)."
+                if axis.kind == "time"
+                else ""
+            )
+        )
     else:
-        muscle_note = ("Muscle forces are not in this result table (no activation_&lt;name&gt; columns), so there is "
-                       "no muscle table.")
+        muscle_note = (
+            "Muscle forces are not in this result table (no activation_&lt;name&gt; columns), so there is "
+            "no muscle table."
+        )
     over = {"time": "over time", "load": "against the hand load", "frame": "by frame"}[axis.kind]
     chart_list = [
-        (f"Most loaded muscles {over}", charts.top_activations(result, axis, thresholds=thresholds),
-         "Peak thresholds as dashed lines." if muscles is not None else "No muscle forces in the result table."),
-        ("Shoulder moments, static against dynamic", charts.moments(result, axis, "shoulder"),
-         "External moment at the GH centre, global axes (+x right, +y forward, +z up), of the hand load, segment "
-         "weights and (dynamic) inertia."),
-        ("Glenohumeral contact force and stability", charts.glenohumeral(result, axis),
-         "Force of the humerus on the glenoid, and its margin to the stability cone: 1 pure compression, 0 on the "
-         "cone, below 0 outside (shaded)." if "gh_force_N" in result.columns
-         else "No GH contact force in the result table."),
-        ("Girdle joint forces", charts.girdle_forces(result, axis),
-         "SC and AC contact forces, global axes; scapulothoracic contact at the scapula's angles."
-         if "sc_force_x_N" in result.columns else "No SC/AC forces in the result table."),
+        (
+            f"Most loaded muscles {over}",
+            charts.top_activations(result, axis, thresholds=thresholds),
+            "Peak thresholds as dashed lines." if muscles is not None else "No muscle forces in the result table.",
+        ),
+        (
+            "Shoulder moments, static against dynamic",
+            charts.moments(result, axis, "shoulder"),
+            "External moment at the GH centre, global axes (+x right, +y forward, +z up), of the hand load, segment "
+            "weights and (dynamic) inertia.",
+        ),
+        (
+            "Glenohumeral contact force and stability",
+            charts.glenohumeral(result, axis),
+            "Force of the humerus on the glenoid, and its margin to the stability cone: 1 pure compression, 0 on the "
+            "cone, below 0 outside (shaded)."
+            if "gh_force_N" in result.columns
+            else "No GH contact force in the result table.",
+        ),
+        (
+            "Girdle joint forces",
+            charts.girdle_forces(result, axis),
+            "SC and AC contact forces, global axes; scapulothoracic contact at the scapula's angles."
+            if "sc_force_x_N" in result.columns
+            else "No SC/AC forces in the result table.",
+        ),
     ]
     footer = f"shoulder-fmu job report — {info.task_name} — {_subject_text(subject)} — {info.date}"
-    legend = ("Lines of action: colour and width by % of capacity, light and thin at rest. Black arrow: the force of "
-              "the humerus on the glenoid, pointing into it, which must stay inside the green stability cone; grey "
-              "arrow: the hand load; values in newtons.")
-    write_atomically(path, lambda tmp: write_pdf(
-        tmp, _header(info, subject, options, task, exposure),
-        _findings(task, result, exposure, critical_index, rule, muscles, thresholds), png_bytes(_trimmed(picture)),
-        f"{caption}. {legend}", muscles, axis, muscle_note, chart_list, NOTES, footer))
+    legend = (
+        "Lines of action: colour and width by % of capacity, light and thin at rest. Black arrow: the force of "
+        "the humerus on the glenoid, pointing into it, which must stay inside the green stability cone; grey "
+        "arrow: the hand load; values in newtons."
+    )
+    write_atomically(
+        path,
+        lambda tmp: write_pdf(
+            tmp,
+            _header(info, subject, options, task, exposure),
+            _findings(task, result, exposure, critical_index, rule, muscles, thresholds),
+            png_bytes(_trimmed(picture)),
+            f"{caption}. {legend}",
+            muscles,
+            axis,
+            muscle_note,
+            chart_list,
+            NOTES,
+            footer,
+        ),
+    )
     if png_path is not None:
         write_png(png_path, picture)
     return path

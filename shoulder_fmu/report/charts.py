@@ -122,10 +122,15 @@ def girdle_forces(result: pd.DataFrame, axis: TaskAxis) -> bytes | None:
         return None
     x = axis.values
     fig, axes = _figure(1, 3 if _has(result, ["scapulothoracic_superior_N"]) else 2, 2.9)
-    styles = [dict(color="#1f4e9c", linestyle="-", linewidth=1.2), dict(color="#d9822b", linestyle="--", linewidth=1.2),
-              dict(color="#1b7a3a", linestyle="-.", linewidth=1.2)]
-    for ax, columns, title in ((axes[0, 0], sc, "SC force (clavicle on sternum)"),
-                               (axes[0, 1], ac, "AC force (scapula on clavicle)")):
+    styles = [
+        dict(color="#1f4e9c", linestyle="-", linewidth=1.2),
+        dict(color="#d9822b", linestyle="--", linewidth=1.2),
+        dict(color="#1b7a3a", linestyle="-.", linewidth=1.2),
+    ]
+    for ax, columns, title in (
+        (axes[0, 0], sc, "SC force (clavicle on sternum)"),
+        (axes[0, 1], ac, "AC force (scapula on clavicle)"),
+    ):
         values = result[columns].to_numpy()
         _plot(ax, x, np.linalg.norm(values, axis=1), dict(color="black", linestyle="-", linewidth=1.8), "magnitude")
         for k, a in enumerate(AXES):
@@ -138,8 +143,10 @@ def girdle_forces(result: pd.DataFrame, axis: TaskAxis) -> bytes | None:
     fig.legend(handles, labels, loc="outside lower center", ncol=4, fontsize=7, frameon=False)
     if axes.shape[1] == 3:
         ax = axes[0, 2]
-        for column, style, label in (("scapulothoracic_superior_N", styles[0], "superior angle"),
-                                     ("scapulothoracic_inferior_N", styles[1], "inferior angle")):
+        for column, style, label in (
+            ("scapulothoracic_superior_N", styles[0], "superior angle"),
+            ("scapulothoracic_inferior_N", styles[1], "inferior angle"),
+        ):
             if column in result.columns:
                 _plot(ax, x, result[column], style, label)
         ax.set_title("scapulothoracic contact", fontsize=9)
@@ -162,9 +169,15 @@ def top_activations(result: pd.DataFrame, axis: TaskAxis, count: int = 6, thresh
     colours = ["#1f4e9c", "#d9822b", "#1b7a3a", "#7d3c98", "#b03a2e", "#555555"]
     markers = ["o", "s", "^", "D", "v", "x"]
     for k, i in enumerate(order):
-        _plot(ax, x, pct[:, i], dict(color=colours[k % 6], linestyle=linestyles[k % 6], linewidth=1.4,
-                                     marker=markers[k % 6], markersize=3.5),
-              display_name(ACTIVATION_COLUMNS[i].removeprefix("activation_")))
+        _plot(
+            ax,
+            x,
+            pct[:, i],
+            dict(
+                color=colours[k % 6], linestyle=linestyles[k % 6], linewidth=1.4, marker=markers[k % 6], markersize=3.5
+            ),
+            display_name(ACTIVATION_COLUMNS[i].removeprefix("activation_")),
+        )
     if pct.max() > 100.0:
         ax.axhline(100.0, color="black", linewidth=0.9)
         ax.text(x[0], 100.0, " capacity 100 %", fontsize=7, va="bottom")

@@ -15,8 +15,11 @@ from reportlab.lib.styles import ParagraphStyle, getSampleStyleSheet
 from reportlab.lib.units import mm
 from reportlab.platypus import Image, KeepTogether, PageBreak, Paragraph, SimpleDocTemplate, Spacer, Table, TableStyle
 
-FLAG_COLOURS = {"over capacity": colors.HexColor("#d9c6f0"), "high": colors.HexColor("#f4c7c3"),
-                "caution": colors.HexColor("#fbe9b7")}
+FLAG_COLOURS = {
+    "over capacity": colors.HexColor("#d9c6f0"),
+    "high": colors.HexColor("#f4c7c3"),
+    "caution": colors.HexColor("#fbe9b7"),
+}
 FRAME_WIDTH = A4[0] - 36 * mm
 #: The report's typeface, embedded in the PDF: DejaVu Sans, shipped with matplotlib (the charts and pictures use
 #: it too), so that every glyph used (≥, ϑ, ², —) is in the font and prints as seen.
@@ -43,12 +46,19 @@ def _styles():
     register_fonts()
     base = getSampleStyleSheet()
     return {
-        "title": ParagraphStyle("title", parent=base["Title"], fontName=BOLD, fontSize=17, alignment=TA_LEFT,
-                                spaceAfter=4),
+        "title": ParagraphStyle(
+            "title", parent=base["Title"], fontName=BOLD, fontSize=17, alignment=TA_LEFT, spaceAfter=4
+        ),
         "h2": ParagraphStyle("h2", parent=base["Heading2"], fontName=BOLD, fontSize=12, spaceBefore=8, spaceAfter=4),
         "body": ParagraphStyle("body", parent=base["BodyText"], fontName=FONT, fontSize=9, leading=12),
-        "small": ParagraphStyle("small", parent=base["BodyText"], fontName=FONT, fontSize=7.5, leading=9.5,
-                                textColor=colors.HexColor("#333333")),
+        "small": ParagraphStyle(
+            "small",
+            parent=base["BodyText"],
+            fontName=FONT,
+            fontSize=7.5,
+            leading=9.5,
+            textColor=colors.HexColor("#333333"),
+        ),
         "cell": ParagraphStyle("cell", parent=base["BodyText"], fontName=FONT, fontSize=8, leading=10),
     }
 
@@ -84,16 +94,22 @@ def _header_table(rows: list[tuple[str, str]], styles) -> Table:
     cells = [[Paragraph(f"<b>{k}</b>", styles["cell"]), Paragraph(v, styles["cell"])] for k, v in rows]
     half = -(-len(cells) // 2)
     left, right = cells[:half], cells[half:] + [["", ""]] * (2 * half - len(cells))
-    table = Table([a + b for a, b in zip(left, right)],
-                  colWidths=[28 * mm, FRAME_WIDTH / 2 - 28 * mm, 28 * mm, FRAME_WIDTH / 2 - 28 * mm])
-    table.setStyle(TableStyle([
-        ("FONT", (0, 0), (-1, -1), FONT, 8),  # the cells' own default is Helvetica, which is not embedded
-        ("BOX", (0, 0), (-1, -1), 0.8, colors.black),
-        ("INNERGRID", (0, 0), (-1, -1), 0.25, colors.HexColor("#999999")),
-        ("BACKGROUND", (0, 0), (0, -1), colors.HexColor("#eeeeee")),
-        ("BACKGROUND", (2, 0), (2, -1), colors.HexColor("#eeeeee")),
-        ("VALIGN", (0, 0), (-1, -1), "MIDDLE"),
-    ]))
+    table = Table(
+        [a + b for a, b in zip(left, right)],
+        colWidths=[28 * mm, FRAME_WIDTH / 2 - 28 * mm, 28 * mm, FRAME_WIDTH / 2 - 28 * mm],
+    )
+    table.setStyle(
+        TableStyle(
+            [
+                ("FONT", (0, 0), (-1, -1), FONT, 8),  # the cells' own default is Helvetica, which is not embedded
+                ("BOX", (0, 0), (-1, -1), 0.8, colors.black),
+                ("INNERGRID", (0, 0), (-1, -1), 0.25, colors.HexColor("#999999")),
+                ("BACKGROUND", (0, 0), (0, -1), colors.HexColor("#eeeeee")),
+                ("BACKGROUND", (2, 0), (2, -1), colors.HexColor("#eeeeee")),
+                ("VALIGN", (0, 0), (-1, -1), "MIDDLE"),
+            ]
+        )
+    )
     return table
 
 
@@ -115,7 +131,7 @@ def _muscle_table(table: pd.DataFrame, axis) -> Table:
     for i, r in enumerate(table.itertuples()):
         levels = [f"{r.median_pct:.1f}", f"{r.level90_pct:.1f}"] if timed else []
         rows.append([str(i + 1), r.element, f"{r.peak_pct:.1f}", at(r), *levels, r.flag, r.why])
-    widths = ([8, 42, 16, 18, 17, 19, 27, 27] if timed else [8, 52, 25, 22, 30, 37])
+    widths = [8, 42, 16, 18, 17, 19, 27, 27] if timed else [8, 52, 25, 22, 30, 37]
     t = Table(rows, colWidths=[w * mm for w in widths], repeatRows=1)
     last_number = len(head) - 3
     style = [
@@ -136,18 +152,35 @@ def _muscle_table(table: pd.DataFrame, axis) -> Table:
     return t
 
 
-def write_pdf(path, header: list[tuple[str, str]], findings: list[str], picture_png: bytes | None,
-              picture_caption: str, muscle_rows: pd.DataFrame | None, axis, muscle_note: str,
-              charts: list[tuple[str, bytes | None, str]], notes: list[str], footer: str) -> None:
+def write_pdf(
+    path,
+    header: list[tuple[str, str]],
+    findings: list[str],
+    picture_png: bytes | None,
+    picture_caption: str,
+    muscle_rows: pd.DataFrame | None,
+    axis,
+    muscle_note: str,
+    charts: list[tuple[str, bytes | None, str]],
+    notes: list[str],
+    footer: str,
+) -> None:
     """Lay the report out into ``path``. ``axis``: the task's (summary.TaskAxis); ``charts``: (title, PNG or
     None, caption or the reason it is missing)."""
     styles = _styles()
-    story = [Paragraph("Shoulder job report", styles["title"]), _header_table(header, styles), Spacer(1, 5 * mm),
-             Paragraph("Findings", styles["h2"])]
+    story = [
+        Paragraph("Shoulder job report", styles["title"]),
+        _header_table(header, styles),
+        Spacer(1, 5 * mm),
+        Paragraph("Findings", styles["h2"]),
+    ]
     story += [Paragraph(f"• {line}", styles["body"]) for line in findings]
     if picture_png is not None:
-        story += [Spacer(1, 3 * mm), _FittedImage(picture_png, reserve=16 * mm),
-                  Paragraph(picture_caption, styles["small"])]
+        story += [
+            Spacer(1, 3 * mm),
+            _FittedImage(picture_png, reserve=16 * mm),
+            Paragraph(picture_caption, styles["small"]),
+        ]
     story.append(PageBreak())
 
     story.append(Paragraph("Muscle loads, % of capacity", styles["h2"]))
@@ -157,8 +190,11 @@ def write_pdf(path, header: list[tuple[str, str]], findings: list[str], picture_
         story.append(Paragraph(muscle_note, styles["small"]))
     for title, png, caption in charts:
         block = [Paragraph(title, styles["h2"])]
-        block += [_image(png), Paragraph(caption, styles["small"])] if png is not None else \
-            [Paragraph(caption, styles["body"])]
+        block += (
+            [_image(png), Paragraph(caption, styles["small"])]
+            if png is not None
+            else [Paragraph(caption, styles["body"])]
+        )
         story.append(KeepTogether(block))
 
     story += [PageBreak(), Paragraph("Notes on assumptions", styles["h2"])]
@@ -172,9 +208,17 @@ def write_pdf(path, header: list[tuple[str, str]], findings: list[str], picture_
         canvas.drawRightString(A4[0] - 18 * mm, 10 * mm, f"page {doc.page}")
         canvas.restoreState()
 
-    doc = SimpleDocTemplate(str(path), pagesize=A4, leftMargin=18 * mm, rightMargin=18 * mm, topMargin=16 * mm,
-                            bottomMargin=18 * mm, title="Shoulder job report", author="shoulder-fmu",
-                            initialFontName=FONT)
+    doc = SimpleDocTemplate(
+        str(path),
+        pagesize=A4,
+        leftMargin=18 * mm,
+        rightMargin=18 * mm,
+        topMargin=16 * mm,
+        bottomMargin=18 * mm,
+        title="Shoulder job report",
+        author="shoulder-fmu",
+        initialFontName=FONT,
+    )
     doc.build(story, onFirstPage=decorate, onLaterPages=decorate)
 
 

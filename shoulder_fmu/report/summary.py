@@ -32,8 +32,12 @@ CRITICAL_RULES = {
     "activation": "the highest load of any muscle element",
     "margin": "the smallest GH stability margin",
 }
-_CRITICAL_COLUMNS = {"gh": ["gh_force_N"], "moment": MOMENT_COLUMNS, "activation": ACTIVATION_COLUMNS,
-                     "margin": ["gh_stability_margin"]}
+_CRITICAL_COLUMNS = {
+    "gh": ["gh_force_N"],
+    "moment": MOMENT_COLUMNS,
+    "activation": ACTIVATION_COLUMNS,
+    "margin": ["gh_stability_margin"],
+}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -56,8 +60,9 @@ class Thresholds:
             if not (np.isfinite(value) and 0.0 < value <= 1000.0):
                 raise InputError(f"{value} %: expected a threshold in 0-1000 %", field=name)
         if self.peak_caution > self.peak_high or self.median_caution > self.median_high:
-            raise InputError("a caution threshold above its high threshold: expected caution <= high",
-                             field="thresholds")
+            raise InputError(
+                "a caution threshold above its high threshold: expected caution <= high", field="thresholds"
+            )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -140,15 +145,22 @@ class Exposure:
         """The rule the flags follow, with its thresholds and source."""
         t = thresholds
         if self.sustained:
-            return (f"Jonsson's (1982) limits for work sustained an hour or more on the time distribution of each "
-                    f"muscle's load: caution when the median reaches {t.median_caution:g} % or the 90 % level (90 % of "
-                    f"the time below it, Jonsson's peak load level) {t.peak_caution:g} %, high at {t.median_high:g} % "
-                    f"or {t.peak_high:g} %")
-        why = ("the limits on the median load are for work sustained an hour or more (say how long the task is "
-               "repeated with --work-period-h)" if self.axis.kind == "time" else
-               "its frames are not a time series, so limits on how long a load lasts do not apply")
-        return (f"each muscle's peak: caution at {t.peak_caution:g} % of capacity or more, high at {t.peak_high:g} % "
-                f"(the peak limits of Jonsson 1982, applied to the highest value); {why}")
+            return (
+                f"Jonsson's (1982) limits for work sustained an hour or more on the time distribution of each "
+                f"muscle's load: caution when the median reaches {t.median_caution:g} % or the 90 % level (90 % of "
+                f"the time below it, Jonsson's peak load level) {t.peak_caution:g} %, high at {t.median_high:g} % "
+                f"or {t.peak_high:g} %"
+            )
+        why = (
+            "the limits on the median load are for work sustained an hour or more (say how long the task is "
+            "repeated with --work-period-h)"
+            if self.axis.kind == "time"
+            else "its frames are not a time series, so limits on how long a load lasts do not apply"
+        )
+        return (
+            f"each muscle's peak: caution at {t.peak_caution:g} % of capacity or more, high at {t.peak_high:g} % "
+            f"(the peak limits of Jonsson 1982, applied to the highest value); {why}"
+        )
 
 
 def exposure(task: pd.DataFrame, work_period_h: float | None = None) -> Exposure:
@@ -196,8 +208,12 @@ def muscle_table(result: pd.DataFrame, thresholds: Thresholds, exposure: Exposur
         median, level = time_level(pct, weights, MEDIAN_LEVEL), time_level(pct, weights, PEAK_LEVEL)
     t = thresholds
     if exposure.sustained:
-        tests = [("high", level, t.peak_high, "90 % level"), ("high", median, t.median_high, "median"),
-                 ("caution", level, t.peak_caution, "90 % level"), ("caution", median, t.median_caution, "median")]
+        tests = [
+            ("high", level, t.peak_high, "90 % level"),
+            ("high", median, t.median_high, "median"),
+            ("caution", level, t.peak_caution, "90 % level"),
+            ("caution", median, t.median_caution, "median"),
+        ]
     else:
         tests = [("high", peak, t.peak_high, "peak"), ("caution", peak, t.peak_caution, "peak")]
     flags, why = np.full(len(peak), "", dtype=object), np.full(len(peak), "", dtype=object)
@@ -206,9 +222,17 @@ def muscle_table(result: pd.DataFrame, thresholds: Thresholds, exposure: Exposur
         hit = (flags == "") & ((value > limit) if over else (value >= limit))
         flags[hit] = flag
         why[hit] = f"{name} {'>' if over else '≥'} {limit:g} %"
-    return pd.DataFrame({"element": [display_name(m) for m in nat.MUSCLES], "peak_pct": peak,
-                         "peak_frame": peak_frame, "median_pct": median, "level90_pct": level,
-                         "flag": flags.astype(str), "why": why.astype(str)})
+    return pd.DataFrame(
+        {
+            "element": [display_name(m) for m in nat.MUSCLES],
+            "peak_pct": peak,
+            "peak_frame": peak_frame,
+            "median_pct": median,
+            "level90_pct": level,
+            "flag": flags.astype(str),
+            "why": why.astype(str),
+        }
+    )
 
 
 def critical_frame(result: pd.DataFrame, rule: str = "gh") -> tuple[int, str]:
@@ -239,14 +263,16 @@ def check_result(result: pd.DataFrame, source: str) -> None:
         raise InputError("the result table has no rows: expected at least one frame", source=source)
     missing = [c for c in ["time_s", *MOMENT_COLUMNS] if c not in result.columns]
     if missing:
-        raise InputError(f"missing column(s) {', '.join(missing)}: expected a result table of shoulder-fmu analyze",
-                         source=source)
+        raise InputError(
+            f"missing column(s) {', '.join(missing)}: expected a result table of shoulder-fmu analyze", source=source
+        )
     numeric = result.select_dtypes(include=[np.number])
     bad = np.argwhere(~np.isfinite(numeric.to_numpy(dtype=float)))
     if len(bad):
         row, col = bad[0]
-        raise InputError("NaN or infinite value: expected a number", source=f"{source} row {row}",
-                         field=numeric.columns[col])
+        raise InputError(
+            "NaN or infinite value: expected a number", source=f"{source} row {row}", field=numeric.columns[col]
+        )
     text = [c for c in result.columns if c not in numeric.columns and c != "side"]
     if text:
         raise InputError("non-numeric column: expected numbers", source=source, field=text[0])

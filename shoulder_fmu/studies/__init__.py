@@ -60,7 +60,9 @@ def reproduce(output_dir=DEFAULT_OUTPUT, names=None, figures: bool = True, log=N
         done.findings += found
         if log:
             agree = sum(f.verdict == "agrees" for f in found)
-            log(f"[{k + 1}/{len(names)}] {module.TITLE}: {len(files)} files, {agree} of {len(found)} findings agree "
-                f"({time.perf_counter() - start:.1f} s)")
+            log(
+                f"[{k + 1}/{len(names)}] {module.TITLE}: {len(files)} files, {agree} of {len(found)} findings agree "
+                f"({time.perf_counter() - start:.1f} s)"
+            )
     done.files["writeup"] = [write_findings(done, out / WRITEUP)]
     return done

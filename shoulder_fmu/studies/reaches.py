@@ -17,8 +17,18 @@ import pandas as pd
 from shoulder_fmu.analysis import analyze
 from shoulder_fmu.model import Options
 from shoulder_fmu.motion import central_differences, sample_interval
-from shoulder_fmu.studies.common import (COLOURS, MOMENT_COLUMNS, STATIC_MOMENT_COLUMNS, Finding, figure,
-                                         moment_magnitude, names, posture_row, save, write_csv)
+from shoulder_fmu.studies.common import (
+    COLOURS,
+    MOMENT_COLUMNS,
+    STATIC_MOMENT_COLUMNS,
+    Finding,
+    figure,
+    moment_magnitude,
+    names,
+    posture_row,
+    save,
+    write_csv,
+)
 from shoulder_fmu.subject import Subject
 
 NAME = "reaches"
@@ -59,9 +69,16 @@ def reach_task(hand_load_N: float, rate_hz: float = RATE_HZ) -> pd.DataFrame:
             elevation[inside] = ELEVATION_DEG * (1 - minimum_jerk(s[inside]))
         start += duration
     phase[t >= start - 1e-9] = PHASES[-1][0]
-    rows = [posture_row(ti, shoulder_plane_of_elevation_deg=PLANE_DEG, shoulder_elevation_deg=e,
-                        shoulder_axial_rotation_deg=AXIAL_DEG, hand_force_z_N=-hand_load_N)
-            for ti, e in zip(t, elevation)]
+    rows = [
+        posture_row(
+            ti,
+            shoulder_plane_of_elevation_deg=PLANE_DEG,
+            shoulder_elevation_deg=e,
+            shoulder_axial_rotation_deg=AXIAL_DEG,
+            hand_force_z_N=-hand_load_N,
+        )
+        for ti, e in zip(t, elevation)
+    ]
     task = pd.DataFrame(rows)
     task.insert(1, "phase", phase)
     return task
@@ -69,11 +86,21 @@ def reach_task(hand_load_N: float, rate_hz: float = RATE_HZ) -> pd.DataFrame:
 
 def held_posture_task(hand_load_N: float) -> pd.DataFrame:
     """The held posture (arm forward and horizontal) as one static frame."""
-    return pd.DataFrame([posture_row(shoulder_plane_of_elevation_deg=PLANE_DEG, shoulder_elevation_deg=ELEVATION_DEG,
-                                     shoulder_axial_rotation_deg=AXIAL_DEG, hand_force_z_N=-hand_load_N)])
+    return pd.DataFrame(
+        [
+            posture_row(
+                shoulder_plane_of_elevation_deg=PLANE_DEG,
+                shoulder_elevation_deg=ELEVATION_DEG,
+                shoulder_axial_rotation_deg=AXIAL_DEG,
+                hand_force_z_N=-hand_load_N,
+            )
+        ]
+    )
 
 
-def flexion_strength(subject: Subject, tolerance_N: float = 0.05, upper_N: float = 2000.0) -> tuple[float, pd.DataFrame]:
+def flexion_strength(
+    subject: Subject, tolerance_N: float = 0.05, upper_N: float = 2000.0
+) -> tuple[float, pd.DataFrame]:
     """Extended-arm shoulder flexion strength: the largest downward hand load the muscles hold at the held posture
     (arm forward, horizontal, elbow straight; static) without exceeding any element's capacity, by bisection
     (``capacity_exceeded`` is monotone in the load). Returns it and the result row at that load."""
@@ -101,11 +128,19 @@ def run(subject_code: str = SUBJECT, fractions=LOAD_FRACTIONS, rate_hz: float = 
     strength, at_strength = flexion_strength(subject)
     activation = at_strength[[c for c in at_strength.columns if c.startswith("activation_")]].iloc[0]
     limiting = [c.removeprefix("activation_") for c, v in activation.items() if v >= 0.999]
-    strength_table = pd.DataFrame([{
-        "subject": subject_code, "strength_N": strength,
-        "shoulder_moment_Nm": float(moment_magnitude(at_strength)[0]),
-        "elbow_moment_Nm": float(np.linalg.norm(at_strength[[f"elbow_moment_{a}_Nm" for a in "xyz"]].to_numpy())),
-        "limiting_elements": ";".join(limiting)}])
+    strength_table = pd.DataFrame(
+        [
+            {
+                "subject": subject_code,
+                "strength_N": strength,
+                "shoulder_moment_Nm": float(moment_magnitude(at_strength)[0]),
+                "elbow_moment_Nm": float(
+                    np.linalg.norm(at_strength[[f"elbow_moment_{a}_Nm" for a in "xyz"]].to_numpy())
+                ),
+                "limiting_elements": ";".join(limiting),
+            }
+        ]
+    )
     frames = []
     for fraction in fractions:
         load = fraction * strength
@@ -113,12 +148,22 @@ def run(subject_code: str = SUBJECT, fractions=LOAD_FRACTIONS, rate_hz: float = 
         options = Options(dynamics=True, filter_cutoff_hz=None)
         result = analyze(task.drop(columns="phase"), subject, options, source=f"reach {fraction:.0%}")
         # the anterior deltoid: the prime mover of flexion, which must work while the arm is held forward
-        keep = ["time_s", *MOMENT_COLUMNS, *STATIC_MOMENT_COLUMNS, "gh_force_N", "capacity_exceeded",
-                "activation_anterior_deltoid"]
+        keep = [
+            "time_s",
+            *MOMENT_COLUMNS,
+            *STATIC_MOMENT_COLUMNS,
+            "gh_force_N",
+            "capacity_exceeded",
+            "activation_anterior_deltoid",
+        ]
         frame = result[keep].copy()
         # sensitivity: the held mass's own inertia at the hand, -m a_grip (a_grip by the seed's eq. 2)
-        with_inertia = analyze(with_load_inertia(task.drop(columns="phase"), result, load), subject, options,
-                               source=f"reach {fraction:.0%} with the load's inertia")
+        with_inertia = analyze(
+            with_load_inertia(task.drop(columns="phase"), result, load),
+            subject,
+            options,
+            source=f"reach {fraction:.0%} with the load's inertia",
+        )
         for a in "xyz":
             frame[f"shoulder_moment_load_inertia_{a}_Nm"] = with_inertia[f"shoulder_moment_{a}_Nm"]
         frame.insert(0, "load_fraction", fraction)
@@ -156,12 +201,21 @@ def phase_summary(reaches: pd.DataFrame) -> pd.DataFrame:
         mx, mx_static = trial["shoulder_moment_x_Nm"].to_numpy(), trial["shoulder_static_moment_x_Nm"].to_numpy()
         for phase in ("launch", "hold", "return", "all"):
             k = np.ones(len(trial), bool) if phase == "all" else (trial["phase"] == phase).to_numpy()
-            rows.append({"load_fraction": fraction, "hand_load_N": trial["hand_load_N"].iloc[0], "phase": phase,
-                         "duration_s": k.sum() * dt, "mean_difference_Nm": diff[k].mean(),
-                         "peak_difference_Nm": diff[k].max(), "mean_static_Nm": static[k].mean(),
-                         "dynamic_share_pct": 100 * diff[k].mean() / static[k].mean(),
-                         "dynamic_share_load_inertia_pct": 100 * diff_inertia[k].mean() / static[k].mean(),
-                         "integral_dynamic_x_Nms": mx[k].sum() * dt, "integral_static_x_Nms": mx_static[k].sum() * dt})
+            rows.append(
+                {
+                    "load_fraction": fraction,
+                    "hand_load_N": trial["hand_load_N"].iloc[0],
+                    "phase": phase,
+                    "duration_s": k.sum() * dt,
+                    "mean_difference_Nm": diff[k].mean(),
+                    "peak_difference_Nm": diff[k].max(),
+                    "mean_static_Nm": static[k].mean(),
+                    "dynamic_share_pct": 100 * diff[k].mean() / static[k].mean(),
+                    "dynamic_share_load_inertia_pct": 100 * diff_inertia[k].mean() / static[k].mean(),
+                    "integral_dynamic_x_Nms": mx[k].sum() * dt,
+                    "integral_static_x_Nms": mx_static[k].sum() * dt,
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -174,16 +228,25 @@ def _shade_phases(ax, trial: pd.DataFrame, labels: bool) -> None:
         t = trial.loc[trial["phase"] == phase, "time_s"]
         ax.axvspan(t.min(), t.max(), color=colour, linewidth=0, zorder=0)
         if labels:
-            ax.text(0.5 * (t.min() + t.max()), 1.02, phase, transform=ax.get_xaxis_transform(), ha="center",
-                    va="bottom", fontsize=7, color="#555555")
+            ax.text(
+                0.5 * (t.min() + t.max()),
+                1.02,
+                phase,
+                transform=ax.get_xaxis_transform(),
+                ha="center",
+                va="bottom",
+                fontsize=7,
+                color="#555555",
+            )
 
 
 def figures(tables, out: pathlib.Path) -> list[pathlib.Path]:
     reaches, phases = tables["reaches"], tables["reaches_phases"]
     strength = float(tables["reaches_strength"]["strength_N"].iloc[0])
     fractions = sorted(reaches["load_fraction"].unique())
-    fig, axes = figure(7.2, 6.6, 1 + len(fractions), 1, sharex=True,
-                       gridspec_kw=dict(height_ratios=[0.55] + [1.0] * len(fractions)))
+    fig, axes = figure(
+        7.2, 6.6, 1 + len(fractions), 1, sharex=True, gridspec_kw=dict(height_ratios=[0.55] + [1.0] * len(fractions))
+    )
     first = reaches[reaches["load_fraction"] == fractions[0]]
     ax = axes[0, 0]
     _shade_phases(ax, first, labels=True)
@@ -195,33 +258,49 @@ def figures(tables, out: pathlib.Path) -> list[pathlib.Path]:
         ax = axes[k + 1, 0]
         _shade_phases(ax, trial, labels=False)
         # -M_x: the moment of weight and inertia that tends to lower the forward arm (flexors must resist it)
-        ax.plot(trial["time_s"], -trial["shoulder_static_moment_x_Nm"], color="#D55E00", linewidth=1.6,
-                label="static")
-        ax.plot(trial["time_s"], -trial["shoulder_moment_x_Nm"], color="#0072B2", linewidth=1.6,
-                linestyle=(0, (1.2, 1.2)), label="dynamic")
+        ax.plot(trial["time_s"], -trial["shoulder_static_moment_x_Nm"], color="#D55E00", linewidth=1.6, label="static")
+        ax.plot(
+            trial["time_s"],
+            -trial["shoulder_moment_x_Nm"],
+            color="#0072B2",
+            linewidth=1.6,
+            linestyle=(0, (1.2, 1.2)),
+            label="dynamic",
+        )
         load = trial["hand_load_N"].iloc[0]
         ax.set_title(f"hand load {fraction:.0%} of flexion strength ({load:.1f} N)", fontsize=9, loc="left")
         ax.set_ylabel("−M_x (N·m)", fontsize=8)
     axes[1, 0].legend(fontsize=7, frameon=False, loc="upper right")
     axes[-1, 0].set_xlabel("time (s)", fontsize=8)
-    fig.suptitle(f"Sagittal reaches, {SUBJECT}: external shoulder moment about the lateral axis, dynamic vs static\n"
-                 f"(−M_x > 0 tends to lower the arm; flexion strength {strength:.1f} N at the hand)", fontsize=9)
+    fig.suptitle(
+        f"Sagittal reaches, {SUBJECT}: external shoulder moment about the lateral axis, dynamic vs static\n"
+        f"(−M_x > 0 tends to lower the arm; flexion strength {strength:.1f} N at the hand)",
+        fontsize=9,
+    )
     paths = [save(fig, out / "reaches_moments.png")]
 
     fig, axes = figure(7.2, 2.9, 1, 3)
     order = ("launch", "hold", "return")
     width = 0.8 / len(fractions)
     share_top = 1.1 * phases[["dynamic_share_pct", "dynamic_share_load_inertia_pct"]].to_numpy().max()
-    for ax, column, title, unit in ((axes[0, 0], "mean_difference_Nm", "mean |dynamic − static|", "N·m"),
-                                    (axes[0, 1], "dynamic_share_pct", "share of the static moment\n(load as a force)",
-                                     "%"),
-                                    (axes[0, 2], "dynamic_share_load_inertia_pct",
-                                     "share of the static moment\nwith the held mass's inertia", "%")):
+    for ax, column, title, unit in (
+        (axes[0, 0], "mean_difference_Nm", "mean |dynamic − static|", "N·m"),
+        (axes[0, 1], "dynamic_share_pct", "share of the static moment\n(load as a force)", "%"),
+        (axes[0, 2], "dynamic_share_load_inertia_pct", "share of the static moment\nwith the held mass's inertia", "%"),
+    ):
         for k, fraction in enumerate(fractions):
             rows = phases[phases["load_fraction"] == fraction].set_index("phase").loc[list(order)]
             x = np.arange(len(order)) + (k - (len(fractions) - 1) / 2) * width
-            bars = ax.bar(x, rows[column], width=width * 0.95, color=COLOURS[k], label=f"{fraction:.0%}",
-                          hatch=("", "//", "..")[k % 3], edgecolor="white", linewidth=0.5)
+            bars = ax.bar(
+                x,
+                rows[column],
+                width=width * 0.95,
+                color=COLOURS[k],
+                label=f"{fraction:.0%}",
+                hatch=("", "//", "..")[k % 3],
+                edgecolor="white",
+                linewidth=0.5,
+            )
             ax.bar_label(bars, fmt="%.1f" if column == "mean_difference_Nm" else "%.0f", fontsize=6, padding=1)
         ax.set_xticks(np.arange(len(order)), order, fontsize=8)
         ax.set_title(title, fontsize=9)
@@ -238,54 +317,89 @@ def findings(tables) -> list[Finding]:
     phases = tables["reaches_phases"].set_index(["load_fraction", "phase"])
     strength = tables["reaches_strength"].iloc[0]
     fractions = sorted(tables["reaches"]["load_fraction"].unique())
-    out = [Finding(
-        NAME, "Extended-arm shoulder flexion strength (defines the 25 % and 50 % loads)", "§2.5.2",
-        f"{strength['strength_N']:.1f} N at the hand of the {strength['subject']} ({strength['shoulder_moment_Nm']:.1f} N·m "
-        f"at the shoulder, {strength['elbow_moment_Nm']:.1f} N·m at the elbow); the first elements at capacity: "
-        + names(strength["limiting_elements"].split(";")),
-        "partly",
-        "The paper measured its subjects' strength; ours is the model's own (largest load without exceeding any "
-        "element's capacity), so it is limited by whichever element saturates first.")]
+    out = [
+        Finding(
+            NAME,
+            "Extended-arm shoulder flexion strength (defines the 25 % and 50 % loads)",
+            "§2.5.2",
+            f"{strength['strength_N']:.1f} N at the hand of the {strength['subject']} ({strength['shoulder_moment_Nm']:.1f} N·m "
+            f"at the shoulder, {strength['elbow_moment_Nm']:.1f} N·m at the elbow); the first elements at capacity: "
+            + names(strength["limiting_elements"].split(";")),
+            "partly",
+            "The paper measured its subjects' strength; ours is the model's own (largest load without exceeding any "
+            "element's capacity), so it is limited by whichever element saturates first.",
+        )
+    ]
     ratios = []
     for f in fractions:
         hold = phases.loc[(f, "hold"), "mean_difference_Nm"]
-        ratios.append(min(phases.loc[(f, "launch"), "mean_difference_Nm"], phases.loc[(f, "return"), "mean_difference_Nm"])
-                      / max(hold, 1e-12))
-    moving = ", ".join(f"{f:.0%}: launch {phases.loc[(f, 'launch'), 'mean_difference_Nm']:.2f}, hold "
-                       f"{phases.loc[(f, 'hold'), 'mean_difference_Nm']:.3f}, return "
-                       f"{phases.loc[(f, 'return'), 'mean_difference_Nm']:.2f} N·m" for f in fractions)
-    out.append(Finding(
-        NAME, "Dynamics matter most in the launch and return phases and are minimal in the hold", "§3.1",
-        f"mean |dynamic − static| shoulder moment, {moving}",
-        "agrees" if min(ratios) > 10 else "differs"))
+        ratios.append(
+            min(phases.loc[(f, "launch"), "mean_difference_Nm"], phases.loc[(f, "return"), "mean_difference_Nm"])
+            / max(hold, 1e-12)
+        )
+    moving = ", ".join(
+        f"{f:.0%}: launch {phases.loc[(f, 'launch'), 'mean_difference_Nm']:.2f}, hold "
+        f"{phases.loc[(f, 'hold'), 'mean_difference_Nm']:.3f}, return "
+        f"{phases.loc[(f, 'return'), 'mean_difference_Nm']:.2f} N·m"
+        for f in fractions
+    )
+    out.append(
+        Finding(
+            NAME,
+            "Dynamics matter most in the launch and return phases and are minimal in the hold",
+            "§3.1",
+            f"mean |dynamic − static| shoulder moment, {moving}",
+            "agrees" if min(ratios) > 10 else "differs",
+        )
+    )
+
     def lighter_loads(claim: str, column: str, why: str) -> Finding:
         """Does the dynamic share over the whole reach (the phases' ``column``) fall as the load grows?"""
         shares = [phases.loc[(f, "all"), column] for f in fractions]
-        return Finding(NAME, claim, "§3.1",
-                       "dynamic share over the whole reach " + ", ".join(f"{f:.0%} load {s:.1f} %"
-                                                                         for f, s in zip(fractions, shares)),
-                       "agrees" if all(np.diff(shares) < 0) else "differs", why)
+        return Finding(
+            NAME,
+            claim,
+            "§3.1",
+            "dynamic share over the whole reach "
+            + ", ".join(f"{f:.0%} load {s:.1f} %" for f, s in zip(fractions, shares)),
+            "agrees" if all(np.diff(shares) < 0) else "differs",
+            why,
+        )
 
-    out.append(lighter_loads(
-        "The relative impact of dynamics is larger for lighter loads", "dynamic_share_pct",
-        "The inertial moment comes from the arm's own segments and barely changes with the load, while the static "
-        "moment grows with it. The load enters as a force (its weight), as in the paper; a held mass's own inertia "
-        "would add to the dynamic part in proportion to the load."))
-    out.append(lighter_loads(
-        "(sensitivity) The lighter-load finding with the held mass's own inertia at the hand",
-        "dynamic_share_load_inertia_pct",
-        "The finding rests on the load entering as its weight only. A held mass accelerates with the hand, at the "
-        "end of the arm's lever, where inertia weighs more against weight than it does for the arm's own segments "
-        "(whose mass lies closer to the shoulder): counted, its inertia makes the dynamic share grow with the load."))
-    integrals = [(-phases.loc[(f, "all"), "integral_dynamic_x_Nms"], -phases.loc[(f, "all"), "integral_static_x_Nms"])
-                 for f in fractions]
+    out.append(
+        lighter_loads(
+            "The relative impact of dynamics is larger for lighter loads",
+            "dynamic_share_pct",
+            "The inertial moment comes from the arm's own segments and barely changes with the load, while the static "
+            "moment grows with it. The load enters as a force (its weight), as in the paper; a held mass's own inertia "
+            "would add to the dynamic part in proportion to the load.",
+        )
+    )
+    out.append(
+        lighter_loads(
+            "(sensitivity) The lighter-load finding with the held mass's own inertia at the hand",
+            "dynamic_share_load_inertia_pct",
+            "The finding rests on the load entering as its weight only. A held mass accelerates with the hand, at the "
+            "end of the arm's lever, where inertia weighs more against weight than it does for the arm's own segments "
+            "(whose mass lies closer to the shoulder): counted, its inertia makes the dynamic share grow with the load.",
+        )
+    )
+    integrals = [
+        (-phases.loc[(f, "all"), "integral_dynamic_x_Nms"], -phases.loc[(f, "all"), "integral_static_x_Nms"])
+        for f in fractions
+    ]
     worst = max(abs(d - s) / s for d, s in integrals)
-    out.append(Finding(
-        NAME, "The integrated shoulder moment is the same with and without the dynamic terms", "figure 3 caption",
-        "time integral of −M_x over the trial, dynamic vs static: "
-        + ", ".join(f"{f:.0%} {d:.1f} vs {s:.1f} N·m·s" for f, (d, s) in zip(fractions, integrals))
-        + f" (largest difference {100 * worst:.2f} %)",
-        "agrees" if worst < 0.02 else "differs",
-        "Between two states of rest the inertial moments integrate to the change of the arm's angular momentum, "
-        "zero; what is left comes from the GH centre moving with the shoulder rhythm and the finite differences."))
+    out.append(
+        Finding(
+            NAME,
+            "The integrated shoulder moment is the same with and without the dynamic terms",
+            "figure 3 caption",
+            "time integral of −M_x over the trial, dynamic vs static: "
+            + ", ".join(f"{f:.0%} {d:.1f} vs {s:.1f} N·m·s" for f, (d, s) in zip(fractions, integrals))
+            + f" (largest difference {100 * worst:.2f} %)",
+            "agrees" if worst < 0.02 else "differs",
+            "Between two states of rest the inertial moments integrate to the change of the arm's angular momentum, "
+            "zero; what is left comes from the GH centre moving with the shoulder rhythm and the finite differences.",
+        )
+    )
     return out

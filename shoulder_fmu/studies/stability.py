@@ -15,8 +15,19 @@ import pandas as pd
 from shoulder_fmu.analysis import analyze
 from shoulder_fmu.model import Options
 from shoulder_fmu.studies import reaches
-from shoulder_fmu.studies.common import (COLOURS, FORCE_COLUMNS, MUSCLES, Finding, active, forces, label, names,
-                                         posture_row, save, write_csv)
+from shoulder_fmu.studies.common import (
+    COLOURS,
+    FORCE_COLUMNS,
+    MUSCLES,
+    Finding,
+    active,
+    forces,
+    label,
+    names,
+    posture_row,
+    save,
+    write_csv,
+)
 from shoulder_fmu.subject import Subject
 
 NAME = "stability"
@@ -38,13 +49,31 @@ def run(subject_code: str = SUBJECT, thetas=THETAS, strength_N: float | None = N
     load = LOAD_FRACTION * strength_N
     rows = []
     for reach, (plane, axial) in REACHES.items():
-        task = pd.DataFrame([posture_row(shoulder_plane_of_elevation_deg=plane, shoulder_elevation_deg=90.0,
-                                         shoulder_axial_rotation_deg=axial, hand_force_z_N=-load)])
+        task = pd.DataFrame(
+            [
+                posture_row(
+                    shoulder_plane_of_elevation_deg=plane,
+                    shoulder_elevation_deg=90.0,
+                    shoulder_axial_rotation_deg=axial,
+                    hand_force_z_N=-load,
+                )
+            ]
+        )
         for theta in thetas:
-            result = analyze(task, subject, Options(dynamics=False, stability_multiplier=theta),
-                             source=f"{reach} reach, theta {theta}")
-            head = pd.DataFrame({"reach": [reach], "stability_multiplier": [theta], "hand_load_N": [load],
-                                 "total_muscle_force_N": [result[FORCE_COLUMNS].to_numpy().sum()]})
+            result = analyze(
+                task,
+                subject,
+                Options(dynamics=False, stability_multiplier=theta),
+                source=f"{reach} reach, theta {theta}",
+            )
+            head = pd.DataFrame(
+                {
+                    "reach": [reach],
+                    "stability_multiplier": [theta],
+                    "hand_load_N": [load],
+                    "total_muscle_force_N": [result[FORCE_COLUMNS].to_numpy().sum()],
+                }
+            )
             rows.append(pd.concat([head, result.drop(columns="time_s")], axis=1))
     return {"stability": pd.concat(rows, ignore_index=True)}
 
@@ -80,8 +109,15 @@ def figures(tables, out: pathlib.Path) -> list[pathlib.Path]:
         ax = fig.add_subplot(grid[k, :])
         rows = table[table["reach"] == reach].set_index("stability_multiplier")
         for j, theta in enumerate(thetas):
-            ax.bar(x + (j - (len(thetas) - 1) / 2) * width, rows.loc[theta, [f"muscle_{m}_N" for m in shown]],
-                   width=width * 0.95, color=COLOURS[j], label=f"ϑ = {theta:.1f}", edgecolor="white", linewidth=0.3)
+            ax.bar(
+                x + (j - (len(thetas) - 1) / 2) * width,
+                rows.loc[theta, [f"muscle_{m}_N" for m in shown]],
+                width=width * 0.95,
+                color=COLOURS[j],
+                label=f"ϑ = {theta:.1f}",
+                edgecolor="white",
+                linewidth=0.3,
+            )
         ax.set_xticks(x, [label(m) for m in shown], rotation=55, ha="right", fontsize=7)
         ax.set_xlim(-0.6, len(shown) - 0.4)
         ax.set_ylim(0, top)
@@ -94,13 +130,22 @@ def figures(tables, out: pathlib.Path) -> list[pathlib.Path]:
             ax.spines[side].set_visible(False)
         if k == 0:
             ax.legend(fontsize=7, frameon=False, ncols=len(thetas), loc="upper right")
-    for j, (column, title, unit) in enumerate((("total_muscle_force_N", "total muscle force", "N"),
-                                               ("objective", "objective Σ (f/PCSA)³", "(N/cm²)³"))):
+    for j, (column, title, unit) in enumerate(
+        (("total_muscle_force_N", "total muscle force", "N"), ("objective", "objective Σ (f/PCSA)³", "(N/cm²)³"))
+    ):
         ax = fig.add_subplot(grid[2, j])
         for k, reach in enumerate(reaches_):
             rows = table[table["reach"] == reach]
-            ax.plot(rows["stability_multiplier"], rows[column], color=("black", "#777777")[k],
-                    linestyle=("-", "--")[k], marker=("o", "s")[k], markersize=4, linewidth=1.4, label=reach)
+            ax.plot(
+                rows["stability_multiplier"],
+                rows[column],
+                color=("black", "#777777")[k],
+                linestyle=("-", "--")[k],
+                marker=("o", "s")[k],
+                markersize=4,
+                linewidth=1.4,
+                label=reach,
+            )
         ax.set_xticks(thetas)
         ax.set_xlabel("stability multiplier ϑ", fontsize=8)
         ax.set_ylabel(unit, fontsize=8)
@@ -112,8 +157,11 @@ def figures(tables, out: pathlib.Path) -> list[pathlib.Path]:
         for side in ("top", "right"):
             ax.spines[side].set_visible(False)
         ax.legend(fontsize=7, frameon=False)
-    fig.suptitle(f"Stability multiplier, {SUBJECT}, arm horizontal, elbow straight, {load:.1f} N in the hand: "
-                 "muscle forces\n(elements at ≥ 1 % of capacity in some case)", fontsize=9)
+    fig.suptitle(
+        f"Stability multiplier, {SUBJECT}, arm horizontal, elbow straight, {load:.1f} N in the hand: "
+        "muscle forces\n(elements at ≥ 1 % of capacity in some case)",
+        fontsize=9,
+    )
     return [save(fig, out / "stability_muscles.png")]
 
 
@@ -128,22 +176,37 @@ def findings(tables) -> list[Finding]:
         rises.append(bool(np.all(np.diff(total) < 0) and np.all(np.diff(objective) <= 1e-9 * objective[:-1])))
         growth[reach] = (total[0], total[-1], objective[0] / objective[-1])
     thetas = sorted(table["stability_multiplier"].unique())
-    out.append(Finding(
-        NAME, "A more restrictive stability requirement (lower ϑ) raises the muscle loads", "§3.4",
-        "total muscle force from ϑ = {:.1f} to {:.1f}: ".format(thetas[-1], thetas[0])
-        + ", ".join(f"{r} {b:.0f} → {a:.0f} N (objective ×{o:.1f})" for r, (a, b, o) in growth.items()),
-        "agrees" if all(rises) else "differs",
-        "The objective cannot fall as ϑ falls (a smaller cone only removes solutions); the total force is not bound "
-        "to rise, but does here in both postures."))
+    out.append(
+        Finding(
+            NAME,
+            "A more restrictive stability requirement (lower ϑ) raises the muscle loads",
+            "§3.4",
+            f"total muscle force from ϑ = {thetas[-1]:.1f} to {thetas[0]:.1f}: "
+            + ", ".join(f"{r} {b:.0f} → {a:.0f} N (objective ×{o:.1f})" for r, (a, b, o) in growth.items()),
+            "agrees" if all(rises) else "differs",
+            "The objective cannot fall as ϑ falls (a smaller cone only removes solutions); the total force is not bound "
+            "to rise, but does here in both postures.",
+        )
+    )
     relative = {r: a / b for r, (a, b, _) in growth.items()}
     more = max(relative, key=relative.get)
-    out.append(Finding(
-        NAME, "The effect is more pronounced for the forward reach", "figure 6 caption",
-        ", ".join(f"{r}: total force ×{v:.2f} from ϑ = 1.0 to 0.4" for r, v in relative.items()),
-        "agrees" if more == "forward" else "differs"))
+    out.append(
+        Finding(
+            NAME,
+            "The effect is more pronounced for the forward reach",
+            "figure 6 caption",
+            ", ".join(f"{r}: total force ×{v:.2f} from ϑ = 1.0 to 0.4" for r, v in relative.items()),
+            "agrees" if more == "forward" else "differs",
+        )
+    )
     switched = switching(table)
-    out.append(Finding(
-        NAME, "Muscle switching occurs with the level of stability control and varies across postures", "§3.4",
-        "; ".join(f"{r}: {names(m)} switch on or off" for r, m in switched.items()),
-        "agrees" if all(switched.values()) and len({tuple(v) for v in switched.values()}) > 1 else "differs"))
+    out.append(
+        Finding(
+            NAME,
+            "Muscle switching occurs with the level of stability control and varies across postures",
+            "§3.4",
+            "; ".join(f"{r}: {names(m)} switch on or off" for r, m in switched.items()),
+            "agrees" if all(switched.values()) and len({tuple(v) for v in switched.values()}) > 1 else "differs",
+        )
+    )
     return out

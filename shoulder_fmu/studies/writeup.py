@@ -35,7 +35,9 @@ def write_findings(done, path: pathlib.Path) -> pathlib.Path:
         "|---|---|---|---|",
     ]
     for f in done.findings:
-        lines.append(f"| {STUDIES[f.study].TITLE.split(' (')[0]} | {_cell(f.claim)} | {f.seed} | {VERDICT[f.verdict]} |")
+        lines.append(
+            f"| {STUDIES[f.study].TITLE.split(' (')[0]} | {_cell(f.claim)} | {f.seed} | {VERDICT[f.verdict]} |"
+        )
     for name, module in STUDIES.items():
         if name not in done.tables:
             continue
@@ -47,7 +49,9 @@ def write_findings(done, path: pathlib.Path) -> pathlib.Path:
         tables = [f.name for f in files if f.suffix == ".csv"]
         lines += ["Tables: " + ", ".join(f"[{t}]({t})" for t in tables) + ".", ""]
         for f in (f for f in done.findings if f.study == name):
-            lines.append(f"- **{f.claim}** ({f.seed}): {VERDICT[f.verdict]}. We get: {f.measured}."
-                         + (f" {f.why}" if f.why else ""))
+            lines.append(
+                f"- **{f.claim}** ({f.seed}): {VERDICT[f.verdict]}. We get: {f.measured}."
+                + (f" {f.why}" if f.why else "")
+            )
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return path
