@@ -1,4 +1,4 @@
-"""A sample of the seeded fuzzing of tools/fuzz_readers.py (its full run, 2,000 mutants of real files per
+"""A sample of the seeded fuzzing of tools/fuzz_readers.py (its full run, 10,000 mutants of real files per
 format, is in docs/adapters.md): every mutant read ends in a task or in a one-line InputError, none crashes a
 process, none takes longer than 5 s."""
 

@@ -8,7 +8,7 @@ a child process). A read must end, within TIMEOUT_S, in a task or in an InputErr
 Everything else is counted: other exceptions (with their type and place), reads that take longer (hangs), worker
 processes that die (crashes, memory exhaustion under the worker's 4 GiB address-space limit). Mutant i of a format is the same for the same --seed on any machine.
 
-    .venv/bin/python tools/fuzz_readers.py --mutants 2000 --jobs 2           # all formats, figures for the docs
+    .venv/bin/python tools/fuzz_readers.py --mutants 10000 --jobs 2          # all formats, figures for the docs
     .venv/bin/python tools/fuzz_readers.py --mutants 200 --formats c3d,bvh   # a quick look
 
 Exit status 0 when every read ended in a task or an InputError, 1 otherwise. A smaller sample runs in the test
