@@ -468,3 +468,25 @@ def test_cli_critical_rule_is_named_on_page_one(tmp_path, job, capsys):
     with pytest.raises(SystemExit):  # a frame index and a rule exclude each other
         main(["report", str(tmp_path / "reach.csv"), "--critical", "margin", "--frame", "1"])
     assert "not allowed with argument" in capsys.readouterr().err
+
+
+def test_a_long_series_is_charted_through_its_envelope():
+    # a whole shift has millions of frames: a chart draws each bin's lowest and highest point, in order, which is
+    # the line through all of them at the chart's width; a short series is drawn as it is
+    from shoulder_fmu.report.charts import envelope
+
+    rng = np.random.default_rng(7)
+    x = np.arange(100_003) * 0.01
+    y = np.cumsum(rng.normal(size=x.size))
+    y[5000:5100] = np.nan  # a gap: unsolved frames
+    ex, ey = envelope(x, y, bins=1000)
+    size = -(-x.size // 1000)
+    assert len(ex) <= 3 * 1000 + size and np.all(np.diff(ex) > 0)
+    assert np.isin(ex, x).all() and np.array_equal(ey, y[np.searchsorted(x, ex)], equal_nan=True)
+    for start in range(0, x.size // size * size, size):  # every bin's extremes are drawn
+        part = y[start : start + size]
+        if np.isfinite(part).any():
+            assert np.nanmin(part) in ey and np.nanmax(part) in ey
+    assert np.isnan(ey).any()  # the gap stays a gap
+    short_x, short_y = envelope(x[:2000], y[:2000], bins=1000)
+    assert np.array_equal(short_x, x[:2000]) and np.array_equal(short_y, y[:2000], equal_nan=True)

@@ -36,9 +36,37 @@ def _png(fig) -> bytes:
     return buffer.getvalue()
 
 
+#: A chart is WIDTH_IN x DPI = 1,400 pixels wide: a series of more points is drawn as its lowest and highest value
+#: in each of ENVELOPE_BINS consecutive runs of points, in their order, which is what the line through all of them
+#: shows at that width (a whole shift has millions of frames; matplotlib would hold and draw every one).
+ENVELOPE_BINS = 2 * int(WIDTH_IN * DPI)
+
+
+def envelope(x, y, bins: int = ENVELOPE_BINS) -> tuple[np.ndarray, np.ndarray]:
+    """The points of (x, y) that draw the same line at ``bins`` bins across: each bin's minimum and maximum and its
+    first NaN (a gap: unsolved frames stay a break in the line), in their order, the last, shorter bin whole. A
+    series of up to 2 x bins points is returned as it is."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    size = -(-len(x) // bins)  # points per bin
+    if len(x) <= 2 * bins or size < 2:
+        return x, y
+    full = len(x) // size * size
+    rows = y[:full].reshape(-1, size)
+    missing = np.isnan(rows)
+    low = np.where(missing, np.inf, rows).argmin(axis=1)
+    high = np.where(missing, -np.inf, rows).argmax(axis=1)
+    gap = np.where(missing.any(axis=1), missing.argmax(axis=1), high)
+    start = np.arange(len(rows))[:, None] * size
+    picked = (start + np.sort(np.stack([low, high, gap], axis=1), axis=1)).ravel()
+    picked = picked[np.r_[True, np.diff(picked) > 0]]  # a point picked twice (the maximum, no gap) once
+    keep = np.concatenate([picked, np.arange(full, len(x))])
+    return x[keep], y[keep]
+
+
 def _plot(ax, x, y, style, label=None):
     """A line with markers at every point of a short series, or at every twelfth of a long one when ``style``
-    names a marker (to tell lines apart in greyscale)."""
+    names a marker (to tell lines apart in greyscale); a long series is drawn through its envelope."""
+    x, y = envelope(x, y)
     style = {"marker": "o" if len(x) <= 30 else None, "markersize": 3, **style}
     if style["marker"] and len(x) > 30:
         style["markevery"] = max(1, len(x) // 12)
