@@ -415,35 +415,8 @@ def bvh_to_task(motion: Motion, mapping: Mapping | None = None, side: str = "rig
         forearm_in_humerus = -(H.T @ F)[:, 1]
         elbow = np.arctan2(forearm_in_humerus[0], -forearm_in_humerus[1])
         wrist = wrist_from_frames(F, Hd)
-        row = dict(
-            zip(
-                (
-                    "trunk_flexion_deg",
-                    "trunk_lateral_bend_deg",
-                    "trunk_axial_rotation_deg",
-                    "shoulder_plane_of_elevation_deg",
-                    "shoulder_elevation_deg",
-                    "shoulder_axial_rotation_deg",
-                    "elbow_flexion_deg",
-                    "forearm_pronation_deg",
-                    "wrist_flexion_deg",
-                    "wrist_deviation_deg",
-                ),
-                np.degrees(
-                    [
-                        flexion,
-                        bend,
-                        axial,
-                        plane,
-                        elevation,
-                        rotation,
-                        elbow,
-                        pronation_from_frames(H, elbow, F),
-                        *wrist,
-                    ]
-                ),
-            )
-        )
+        angles = [flexion, bend, axial, plane, elevation, rotation, elbow, pronation_from_frames(H, elbow, F), *wrist]
+        row = dict(zip(POSTURE_COLUMNS, np.degrees(angles), strict=True))  # the model's angles, in input order
         if side == "left":
             row["trunk_lateral_bend_deg"] *= -1
             row["trunk_axial_rotation_deg"] *= -1
