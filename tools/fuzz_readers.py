@@ -81,16 +81,18 @@ MOT_MAPPINGS = {
 }
 
 
-def _reader(fmt: str, seed_file: pathlib.Path | None = None, tmp: pathlib.Path | None = None, detect: bool = False):
-    """The format's reader (or, detect, the dispatcher detecting the format), with the options the seed file needs
-    (a mapping file written into tmp)."""
+def _readers(fmt: str, seed_file: pathlib.Path, tmp: str) -> list:
+    """The readers of a seed file's mutants, with the options it needs (a mapping file written into tmp): the
+    format's, and the dispatcher detecting the format from the content, but for C3D (its detection reads one byte;
+    each read runs a child process)."""
     from shoulder_fmu.formats import read_task_any
 
     options = dict(OPTIONS.get(fmt, {}))
-    if seed_file is not None and seed_file.name in MOT_MAPPINGS:
+    if seed_file.name in MOT_MAPPINGS:
         options["mapping"] = pathlib.Path(tmp) / f"{seed_file.stem}_mapping.toml"
         options["mapping"].write_text(MOT_MAPPINGS[seed_file.name])
-    return lambda path: read_task_any(path, format=None if detect else fmt, **options)
+    formats = [fmt] if fmt == "c3d" else [fmt, None]
+    return [lambda path, f=f: read_task_any(path, format=f, **options) for f in formats]
 
 
 NUMBERS = [
@@ -228,7 +230,7 @@ def _worker_start(formats: list[str]) -> None:
         for fmt in formats:
             seed_file = _seed_files()[fmt][0]
             try:
-                _reader(fmt, seed_file, tmp)(seed_file)
+                _readers(fmt, seed_file, tmp)[0](seed_file)
             except sf.InputError:
                 pass
 
@@ -247,19 +249,19 @@ def check(fmt: str, indices: list[int], seed: int, timeout_s: float = TIMEOUT_S)
     import shoulder_fmu as sf
 
     seeds = _seed_files()
-    out = []
+    out, readers = [], {}  # seed file -> its mutants' readers
     with tempfile.TemporaryDirectory(prefix="fuzz_") as tmp:
         for index in indices:
             data, source = _mutant(fmt, index, seed, seeds)
+            if source not in readers:
+                readers[source] = _readers(fmt, source, tmp)
             path = pathlib.Path(tmp) / f"mutant{source.suffix}"
             path.write_bytes(data)
             started = time.perf_counter()
             kind, detail = "task", ""
             signal.setitimer(signal.ITIMER_REAL, timeout_s)
             try:
-                # and detected from the content, but for C3D (its detection reads one byte; each read runs a child)
-                readers = [_reader(fmt, source, tmp)] + ([] if fmt == "c3d" else [_reader(fmt, source, tmp, True)])
-                for reader in readers:
+                for reader in readers[source]:
                     try:
                         reader(path)
                     except sf.InputError as exc:
