@@ -48,7 +48,7 @@ def envelope(x, y, bins: int = ENVELOPE_BINS) -> tuple[np.ndarray, np.ndarray]:
     series of up to 2 x bins points is returned as it is."""
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     size = -(-len(x) // bins)  # points per bin
-    if len(x) <= 2 * bins or size < 2:
+    if len(x) <= 2 * bins:
         return x, y
     full = len(x) // size * size
     rows = y[:full].reshape(-1, size)
