@@ -11,7 +11,7 @@ import warnings
 import pandas as pd
 
 from shoulder_fmu._native import SIDES
-from shoulder_fmu.errors import BatchError, InputError, InputWarning
+from shoulder_fmu.errors import BatchError, BatchWarning, InputError, InputWarning
 from shoulder_fmu.model import SOLVERS, Options
 from shoulder_fmu.progress import Progress
 from shoulder_fmu.subject import PERCENTILES, SEXES, Subject
@@ -978,9 +978,9 @@ _shown_warnings: set[str] = set()
 
 
 def _print_input_warning(message, category, filename, lineno, file=None, line=None):
-    """Input warnings as one 'warning:' line on stderr, each text once (a task is validated again on its way to
-    the core); other warnings as Python shows them."""
-    if not issubclass(category, InputWarning):
+    """Input and batch warnings as one 'warning:' line on stderr, each text once (a task is validated again on its
+    way to the core); other warnings as Python shows them."""
+    if not issubclass(category, (InputWarning, BatchWarning)):
         _python_showwarning(message, category, filename, lineno, file, line)
     elif str(message) not in _shown_warnings:
         _shown_warnings.add(str(message))

@@ -1,7 +1,8 @@
 """The exceptions users see: bad input (it names the source, file, row or field, and what was expected), work that
-could not be done for another reason (a batch without its cluster, a run lost with its worker), and the warning for
-input that is read but looks doubtful (the CLI prints it as a ``warning:`` line). The CLI's exit code follows the
-type: 2 for InputError, 1 for the others (docs/batch.md)."""
+could not be done for another reason (a batch without its cluster, a run lost with its worker), and the warnings
+for input that is read but looks doubtful and for work done in a costlier way than it could be (the CLI prints
+them as ``warning:`` lines). The CLI's exit code follows the type: 2 for InputError, 1 for the others
+(docs/batch.md)."""
 
 
 class InputError(ValueError):
@@ -22,7 +23,7 @@ class InputError(ValueError):
 
 class BatchError(RuntimeError):
     """A batch that could not run at all: no scheduler at the address, a cluster without workers or with another
-    shoulder_fmu version."""
+    shoulder_fmu version; or a task that the cluster cannot run (a long task file its workers do not see)."""
 
 
 class WorkerError(RuntimeError):
@@ -33,3 +34,8 @@ class WorkerError(RuntimeError):
 class InputWarning(UserWarning):
     """Input that is read as given but may not mean what the user intended (angles that look like radians, a
     posture outside the range the model was built for). The message names the source and the field."""
+
+
+class BatchWarning(UserWarning):
+    """A batch that runs, but not as well as it could: a long task sent to a Dask cluster's workers whole because
+    they do not see its file. The message names the task, the worker and what to change."""

@@ -1,5 +1,6 @@
-"""Helpers shared by the tests: the reference data folder and a task builder."""
+"""Helpers shared by the tests: the reference data folder, a task builder and a Dask cluster on loopback."""
 
+import contextlib
 import pathlib
 
 import numpy as np
@@ -19,6 +20,23 @@ def make_task(n: int = 1, dt: float = 0.01, **columns) -> pd.DataFrame:
     for name, value in columns.items():
         table[name] = np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
     return table
+
+
+@contextlib.contextmanager
+def dask_cluster(workers: int = 2):
+    """A Dask LocalCluster of single-threaded worker processes on loopback, and a client connected to it."""
+    import distributed
+
+    with distributed.LocalCluster(
+        n_workers=workers,
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        dashboard_address=None,
+        silence_logs=40,
+    ) as cluster:
+        with distributed.Client(cluster) as client:
+            yield cluster, client
 
 
 def posed_frames(row: dict, side: str = "right") -> dict:

@@ -13,7 +13,7 @@ import time
 import numpy as np
 import pandas as pd
 import pytest
-from support import make_task
+from support import dask_cluster, make_task
 
 import shoulder_fmu as sf
 from shoulder_fmu import batch
@@ -298,12 +298,9 @@ def test_the_cli_parser_and_the_workers_import_no_scipy_stats_or_signal():
 
 @pytest.fixture
 def cluster():
-    distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None, silence_logs=40
-    ) as c:
-        with distributed.Client(c) as client:
-            yield c, client
+    pytest.importorskip("distributed")
+    with dask_cluster() as (c, client):
+        yield c, client
 
 
 def test_a_dask_cluster_returns_the_same_numbers_as_the_local_run(job, tmp_path, cluster, capsys):

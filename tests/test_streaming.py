@@ -1,6 +1,8 @@
 """Long recordings a part at a time (docs/streaming.md): the filter, the derivatives and the analysis give the
 numbers of the whole recording. The oracle is scipy's filtfilt on the whole signal."""
 
+import os
+import pathlib
 import re
 import sys
 
@@ -8,7 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from scipy import signal
-from support import make_task
+from support import dask_cluster, make_task
 
 import shoulder_fmu as sf
 from shoulder_fmu import _native as nat
@@ -428,6 +430,127 @@ def test_the_batch_workers_stream_a_long_task_and_its_results_are_the_whole_task
         )
     again = batch.run_batch(batch.collect_tasks([path]), subjects, output=tmp_path / "out", workers=2)
     assert again.index.reused.all()
+
+
+@pytest.fixture
+def cluster():
+    pytest.importorskip("distributed")
+    with dask_cluster() as (c, client):
+        yield c, client
+
+
+def test_dask_workers_that_see_the_files_stream_a_long_task_as_the_local_workers_do(
+    long_task_file, tmp_path, monkeypatch, cluster
+):
+    """A Dask cluster whose workers see the task file and the output folder (here: the same machine) runs a long
+    task as the local workers do: each worker reads it and writes its result file a part at a time, the same
+    numbers bit for bit. The paths are relative to the client's working directory, not the workers'."""
+    import pyarrow.parquet as pq
+
+    from shoulder_fmu import batch
+
+    _, client = cluster
+    path, task = long_task_file
+    monkeypatch.chdir(path.parent)  # the workers started elsewhere
+    tasks, subjects = batch.collect_tasks([path.name]), batch.parse_subjects(["5F", "95M"])
+    local = batch.run_batch(tasks, subjects, output=tmp_path / "local", workers=2)
+    dask = batch.run_batch(tasks, subjects, output="dask", client=client)
+    assert dask.executor == "dask" and (dask.index.status == "ok").all(), dask.index.error.tolist()
+    columns = ["task", "subject", "frames", *batch.SUMMARY_COLUMNS, "result"]
+    pd.testing.assert_frame_equal(dask.index[columns], local.index[columns])
+    worker_pids = set(client.run(os.getpid).values())
+    for row in dask.index.itertuples():
+        file = path.parent / "dask" / row.result
+        assert pq.ParquetFile(file).num_row_groups >= 2  # written a part at a time, by the worker
+        assert int(row.process.rsplit(":", 1)[1]) in worker_pids
+        pd.testing.assert_frame_equal(pd.read_parquet(file), pd.read_parquet(tmp_path / "local" / row.result))
+    assert not list((path.parent / "dask").glob(".*"))  # the client's marker for the workers is gone
+    again = batch.run_batch(tasks, subjects, output="dask", client=client)
+    assert again.index.reused.all()
+
+
+def test_dask_workers_that_do_not_see_a_long_tasks_files_get_it_whole_or_it_fails(tmp_path, monkeypatch, cluster):
+    """A path that only the client sees (/proc/self/fd/N: in each process its own open file N) for the task file,
+    then for the output folder: the task goes to the workers whole, with a warning naming the worker and what it
+    does not see, and gives the local run's numbers; a task longer than WHOLE_TASK_FRAMES fails instead, saying
+    that its file must be on a filesystem every worker sees."""
+    from shoulder_fmu import batch
+    from shoulder_fmu import task as task_module
+    from shoulder_fmu.batch import prepare
+    from shoulder_fmu.errors import BatchError, BatchWarning
+
+    _, client = cluster
+    for module in (task_module, prepare):  # the client's part: a task of 1,200 frames is long
+        monkeypatch.setattr(module, "PART_ROWS", 500)
+    task = write_task_csv(fast_task(1200), tmp_path / "task.csv")
+    subjects = batch.parse_subjects(["50M"])
+    local = batch.run_batch(batch.collect_tasks([tmp_path / "task.csv"]), subjects, output=tmp_path / "local")
+    expected = pd.read_parquet(tmp_path / "local" / local.index.result[0])
+    pd.testing.assert_frame_equal(expected, sf.analyze(task, subjects[0].subject), check_exact=False, atol=1e-5)
+    task_fd = os.open(tmp_path / "task.csv", os.O_RDONLY)
+    (tmp_path / "out").mkdir()
+    out_fd = os.open(tmp_path / "out", os.O_RDONLY | os.O_DIRECTORY)
+    try:
+        for spec, output, unseen in (
+            (batch.TaskSpec("task", pathlib.Path(f"/proc/self/fd/{task_fd}")), tmp_path / "a", "the task file"),
+            (batch.TaskSpec("task", tmp_path / "task.csv"), f"/proc/self/fd/{out_fd}", "the client's output folder"),
+        ):
+            with pytest.warns(BatchWarning) as warned:
+                result = batch.run_batch([spec], subjects, output=output, client=client)
+            (message,) = [str(w.message) for w in warned]
+            assert f"{spec.source}: the Dask worker tcp://127.0.0.1:" in message and unseen in message
+            assert "its 1,200 frames go to the workers whole" in message, message
+            assert (result.index.status == "ok").all(), result.index.error.tolist()
+            whole = pd.read_parquet(pathlib.Path(output) / result.index.result[0])
+            pd.testing.assert_frame_equal(whole, expected, check_exact=False, atol=1e-5)
+
+        monkeypatch.setattr(prepare, "WHOLE_TASK_FRAMES", 1000)
+        spec = batch.TaskSpec("task", pathlib.Path(f"/proc/self/fd/{task_fd}"))
+        result = batch.run_batch([spec], subjects, output=tmp_path / "b", client=client)
+        (error,) = result.index.error
+        assert result.error_types == {("task", "50M"): BatchError}
+        assert error.startswith(f"{spec.source}: 1,200 frames, more than the 1,000 a Dask worker is sent whole")
+        assert "does not see the task file" in error or "sees another file" in error
+        assert "put the task file and the output folder on a filesystem every worker sees at the same path" in error
+    finally:
+        os.close(task_fd)
+        os.close(out_fd)
+
+
+def test_a_worker_sees_the_clients_files_by_their_size_ends_and_a_marker(tmp_path):
+    """``SharedFiles.missing``: '' for the file and folder the client saw; the task file missing, changed at its
+    end or longer, and the output folder without the client's marker, each named. The fingerprint is the sha256
+    of the file (a short one) or of its first and last MiB."""
+    import hashlib
+
+    from shoulder_fmu.batch import TaskSpec, worker
+    from shoulder_fmu.errors import BatchError
+
+    short, long = tmp_path / "short.csv", tmp_path / "long.csv"
+    short.write_bytes(b"time_s,shoulder_elevation_deg\n0,10\n")
+    data = np.random.default_rng(1).bytes(3 << 20)
+    long.write_bytes(data)
+    assert worker.file_fingerprint(short) == (short.stat().st_size, hashlib.sha256(short.read_bytes()).hexdigest())
+    assert worker.file_fingerprint(long) == (3 << 20, hashlib.sha256(data[: 1 << 20] + data[-(1 << 20) :]).hexdigest())
+
+    (tmp_path / ".marker").write_text("token")
+    seen = worker.SharedFiles(str(long), *worker.file_fingerprint(long), str(tmp_path), ".marker", "token")
+    assert seen.missing() == ""
+    long.write_bytes(data[:-1] + b"x" if data[-1:] != b"x" else data[:-1] + b"y")
+    assert seen.missing() == f"sees another file at {long} (3,145,728 bytes; the client's: 3,145,728 bytes)"
+    long.write_bytes(data + b"more")
+    assert seen.missing() == f"sees another file at {long} (3,145,732 bytes; the client's: 3,145,728 bytes)"
+    long.unlink()
+    assert seen.missing() == f"does not see the task file {long} (no file there)"
+    long.write_bytes(data)
+    long.chmod(0)
+    if not os.access(long, os.R_OK):  # (root reads it anyway)
+        assert seen.missing() == f"cannot read the task file {long} (Permission denied)"
+    long.chmod(0o644)
+    (tmp_path / ".marker").write_text("another client's token")
+    assert seen.missing() == f"does not see the client's output folder {tmp_path}"
+    with pytest.raises(BatchError, match=r"the Dask worker \S+:\d+ does not see the client's output folder"):
+        worker.run_streamed(TaskSpec("long", long), Options(), [], "parquet", [], tmp_path, seen)
 
 
 def test_capable_on_a_long_task_gets_each_workers_summary_from_the_streamed_runs(long_task_file):

@@ -1,18 +1,20 @@
 """Where a batch's chunks run: worker processes on this machine (``LocalExecutor``) or a Dask distributed cluster
 (``DaskExecutor``). Both take ``submit(fn, *args)`` and give futures; the runner (``runner._execute``) restarts a
-broken local pool."""
+broken local pool. ``shared_files`` says whether the workers can read a long task file themselves."""
 
 from __future__ import annotations
 
 import concurrent.futures
 import multiprocessing
 import os
+import pathlib
 import pickle
+import secrets
 import shutil
 import tempfile
 
 import shoulder_fmu
-from shoulder_fmu.batch.worker import worker_version
+from shoulder_fmu.batch.worker import SharedFiles, file_fingerprint, worker_version
 from shoulder_fmu.errors import BatchError
 
 #: What the forkserver imports once, so that each worker forked from it starts with them (~0.7 s of imports).
@@ -94,6 +96,10 @@ class LocalExecutor:
         self._pool = concurrent.futures.ProcessPoolExecutor(self.workers, mp_context=context)
         self._folder = tempfile.mkdtemp(prefix="shoulder_fmu_batch_")
 
+    def shared_files(self, path: pathlib.Path, output: pathlib.Path | None) -> tuple[SharedFiles | None, str]:
+        """The workers run on this machine: they see its files."""
+        return None, ""
+
     def submit(self, fn, *args):
         outer = concurrent.futures.Future()
         inner = self._pool.submit(handed_over_in_a_file, self._folder, fn, *args)
@@ -121,15 +127,41 @@ class DaskExecutor:
     A worker that dies is replaced and its work rescheduled by Dask; ``retries`` reruns a chunk whose call raised."""
 
     name = "dask"
+    #: The file the client puts in the output folder for the workers to find (hidden: dataset readers skip it).
+    MARKER = ".shoulder_fmu_client.{token}.tmp"
 
     def __init__(self, scheduler=None, client=None, retries: int = 2, timeout_s: float = 30.0):
         self.scheduler, self.client, self.retries, self.timeout_s = scheduler, client, retries, timeout_s
         self._own = client is None
+        self.workers = 0
+        self._marker: pathlib.Path | None = None  # the client's file in the output folder, and what it holds
+        self._token = ""
 
     def warm(self):
         pass
 
+    def shared_files(self, path: pathlib.Path, output: pathlib.Path | None) -> tuple[SharedFiles | None, str]:
+        """Whether every worker sees the task file ``path`` and the ``output`` folder (None: results not written)
+        as this client does, at the same absolute paths: (what a worker checks again before it reads, '') when
+        they do, else (None, which worker does not and why). Connects to the cluster if not yet done."""
+        self.start()
+        folder = os.path.abspath(output) if output is not None else ""
+        if folder and self._marker is None:
+            self._token = secrets.token_hex(16)
+            self._marker = pathlib.Path(folder) / self.MARKER.format(token=self._token)
+            self._marker.parent.mkdir(parents=True, exist_ok=True)
+            self._marker.write_text(self._token)
+        marker = (self._marker.name, self._token) if folder else ("", "")
+        files = SharedFiles(os.path.abspath(path), *file_fingerprint(path), folder, *marker)
+        unseen = sorted((worker, why) for worker, why in self.client.run(files.missing).items() if why)
+        if not unseen:
+            return files, ""
+        (worker, why), others = unseen[0], len(unseen) - 1
+        return None, f"the Dask worker {worker}{f' (and {others} more)' if others else ''} {why}"
+
     def start(self):
+        if self.workers:  # started already (to ask the workers about a task's files)
+            return
         try:
             import distributed
         except ImportError:  # pragma: no cover - a dependency of the package
@@ -160,6 +192,10 @@ class DaskExecutor:
         pass
 
     def close(self):
+        if self._marker is not None:
+            self._marker.unlink(missing_ok=True)
+            self._marker = None
         if self._own and self.client is not None:
             self.client.close()
             self.client = None
+        self.workers = 0

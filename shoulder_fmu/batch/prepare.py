@@ -7,16 +7,25 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import itertools
+import pathlib
+import warnings
+from collections.abc import Callable
 
 import numpy as np
 import pandas as pd
 
 from shoulder_fmu.analysis import InputStream, prepare_task, with_task_side
 from shoulder_fmu.batch.tasks import TaskSpec, safe_id
-from shoulder_fmu.errors import InputError
+from shoulder_fmu.batch.worker import SharedFiles
+from shoulder_fmu.errors import BatchError, BatchWarning, InputError
 from shoulder_fmu.model import Options
 from shoulder_fmu.subject import Subject
 from shoulder_fmu.task import PART_ROWS, TIME_COLUMN, ValidatedTask, validate_chunks
+
+#: The longest task a Dask cluster's workers get whole, when they do not see its file (docs/batch.md). ESTIMATE:
+#: 1 h at 100 Hz; the whole task's inputs and each run's results then take about 1.5-2 GB on the client and on
+#: a worker (the whole-recording path of `analyze` peaked at 1.4-2.0 GB for 1 h, docs/benchmarks.md s. 5).
+WHOLE_TASK_FRAMES = 360_000
 
 
 @dataclasses.dataclass
@@ -35,13 +44,20 @@ class PreparedTask:
     subject: Subject | None = None  # the subject the task file names, if any
     frames: int = 0
     streamed: bool = False  # the workers read the task file a part at a time (run_streamed); time and x stay None
+    shared: SharedFiles | None = None  # when streamed on a Dask cluster: the files as the client saw them
 
 
-def prepare_tasks(spec: TaskSpec, options: Options, streaming: bool = False) -> list[PreparedTask]:
-    """Read and validate one task on the client; a bad task becomes an error line, not an exception. With
-    ``streaming`` (workers that see the client's files) a task file read in parts that is longer than a part is
-    only checked here, a part at a time: the workers read it again as they run it. A file of several tasks with
-    their own subjects (3DSSPP ANT records) gives one prepared task each, ids ``<id>~<name>``."""
+def prepare_tasks(
+    spec: TaskSpec,
+    options: Options,
+    shared_files: Callable[[pathlib.Path], tuple[SharedFiles | None, str]] | None = None,
+) -> list[PreparedTask]:
+    """Read and validate one task on the client; a bad task becomes an error line, not an exception. A task file
+    read in parts that is longer than a part is, when ``shared_files`` (the executor's) says the workers see it,
+    only checked here, a part at a time: the workers read it again as they run it. When they do not (a Dask
+    cluster without a shared filesystem), a task of up to WHOLE_TASK_FRAMES frames goes to them whole, with a
+    BatchWarning, and a longer one fails (BatchError). A file of several tasks with their own subjects (3DSSPP
+    ANT records) gives one prepared task each, ids ``<id>~<name>``."""
     from shoulder_fmu.formats import open_task
 
     prepared = PreparedTask(spec, spec.source, options)
@@ -65,10 +81,18 @@ def prepare_tasks(spec: TaskSpec, options: Options, streaming: bool = False) -> 
                 return found
             prepared.subject = read.subject
             parts = validate_chunks(read, spec.source, read.header_lines, spec.ignore_extra_columns)
-            if streaming and read.in_parts and read.frames > PART_ROWS:
-                return [_check_streamed(prepared, parts)]
+            if shared_files is not None and read.in_parts and read.frames > PART_ROWS:
+                prepared.shared, unseen = shared_files(spec.path)
+                if not unseen:
+                    return [_check_streamed(prepared, parts)]
+                prepared.error = _whole_or_why_not(spec, read.frames, unseen)
+                if prepared.error:
+                    prepared.error_type = BatchError
+                    return [prepared]
             table = ValidatedTask(pd.concat(list(parts), ignore_index=True))  # checked part by part: not again
         task, opts, x = prepare_task(table, options, source=spec.source)
+    except BatchError:  # the cluster could not be reached (asked about the task's file): the batch stops
+        raise
     except Exception as exc:  # bad input, or a reader's bug: this task fails, the others go on
         prepared.error = str(exc) if isinstance(exc, InputError) else f"{spec.source}: {exc.__class__.__name__}: {exc}"
         prepared.error_type = type(exc)
@@ -76,6 +100,26 @@ def prepare_tasks(spec: TaskSpec, options: Options, streaming: bool = False) -> 
     prepared.options, prepared.time, prepared.x, prepared.frames = opts, task[TIME_COLUMN].to_numpy(), x, len(x)
     prepared.digest = hashlib.sha256(np.ascontiguousarray(x).tobytes() + prepared.time.tobytes()).hexdigest()[:32]
     return [prepared]
+
+
+def _whole_or_why_not(spec: TaskSpec, frames: int, unseen: str) -> str:
+    """A long task whose file the workers do not see (``unseen`` says which and why): sent to them whole, with a
+    warning, up to WHOLE_TASK_FRAMES frames (returns ''); beyond, the error that fails its runs."""
+    shared = "a filesystem every worker sees at the same path"
+    if frames > WHOLE_TASK_FRAMES:
+        return (
+            f"{spec.source}: {frames:,} frames, more than the {WHOLE_TASK_FRAMES:,} a Dask worker is sent whole, and "
+            f"{unseen}: put the task file and the output folder on {shared}, and the workers read it and write its "
+            "results a part at a time"
+        )
+    warnings.warn(
+        f"{spec.source}: {unseen}: its {frames:,} frames go to the workers whole and their results come back whole "
+        f"(memory grows with the task); with the task file and the output folder on {shared}, the workers read and "
+        "write it a part at a time",
+        BatchWarning,
+        stacklevel=3,
+    )
+    return ""
 
 
 def _check_streamed(prepared: PreparedTask, parts) -> PreparedTask:

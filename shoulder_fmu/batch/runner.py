@@ -105,7 +105,7 @@ def run_batch(
 
     def work():  # (prepared task, [SubjectRun] still to run), one task after the other
         for spec in tasks:
-            prepared = prepare_tasks(spec, options, streaming=executor.name == "local")
+            prepared = prepare_tasks(spec, options, lambda path: executor.shared_files(path, output))
             bar.total += (len(prepared) - 1) * (len(subjects) if subjects else 1)  # a file of several tasks
             for p in prepared:
                 todo = _plan(p, list(subjects) if subjects else [_own_subject(p)], rows, output, bar)
@@ -223,7 +223,7 @@ def _execute(executor, work, rows, tables, output, mode, bar, on_outcome, max_po
         keys = [rows[(p.spec.id, r.id)]["_key"] for r in chunk]
         try:
             if p.streamed:
-                future = executor.submit(run_streamed, p.spec, p.options, chunk, mode, keys, output)
+                future = executor.submit(run_streamed, p.spec, p.options, chunk, mode, keys, output, p.shared)
             else:
                 future = executor.submit(run_chunk, p.source, p.time, p.x, p.options, chunk, mode, keys)
         except Exception as exc:
@@ -328,7 +328,7 @@ def _record(p: PreparedTask, outcome: dict, rows, tables, output, bar, on_outcom
             path = write_result(output, *key, outcome["parquet"])
             row["result"] = str(path.relative_to(output))
         elif "written" in outcome:  # by the worker, a part at a time
-            row["result"] = str(pathlib.Path(outcome["written"]).relative_to(output))
+            row["result"] = outcome["written"]
         elif "outputs" in outcome:
             tables[key] = result_table(p.time, outcome["outputs"])
         elif "table" in outcome:

@@ -1,10 +1,13 @@
 """The worker side of a batch: the core for a chunk of subjects of one task, from the task's native inputs
-(``run_chunk``) or, for a long task file, reading it again a part at a time (``run_streamed``). Each run gives an
-outcome: its summary (the index columns SUMMARY_COLUMNS) and, by mode, its result table, its result file's bytes or
-nothing more. One run's failure is its outcome's error; the other runs go on."""
+(``run_chunk``) or, for a long task file, reading it again a part at a time (``run_streamed``; on a Dask cluster
+once the worker has checked that it sees the client's files, ``SharedFiles``). Each run gives an outcome: its
+summary (the index columns SUMMARY_COLUMNS) and, by mode, its result table, its result file's bytes or nothing
+more. One run's failure is its outcome's error; the other runs go on."""
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
 import json
 import os
 import pathlib
@@ -20,11 +23,13 @@ from shoulder_fmu.analysis import run_inputs
 from shoulder_fmu.batch.results import METADATA_KEY, result_bytes, result_path
 from shoulder_fmu.batch.subjects import SubjectRun
 from shoulder_fmu.batch.tasks import TaskSpec
-from shoulder_fmu.errors import InputError
+from shoulder_fmu.errors import BatchError, InputError
 from shoulder_fmu.model import Options
 from shoulder_fmu.run_summary import RunSummary
 from shoulder_fmu.writers import TableWriter, hidden_temporary
 
+#: Bytes at each end of a task file whose hash, with the file's size, tells a worker it sees the client's file.
+FINGERPRINT_BYTES = 1 << 20
 SUMMARY_COLUMNS = [
     "frames",
     "peak_activation",
@@ -36,6 +41,51 @@ SUMMARY_COLUMNS = [
     "unsolved_frames",
     "max_equilibrium_residual_N",
 ]
+
+
+def file_fingerprint(path: str | pathlib.Path) -> tuple[int, str]:
+    """A file's size and the sha256 of its first and last FINGERPRINT_BYTES (the whole file when shorter)."""
+    with open(path, "rb") as file:
+        size = os.fstat(file.fileno()).st_size
+        digest = hashlib.sha256(file.read(FINGERPRINT_BYTES))
+        if size > FINGERPRINT_BYTES:
+            file.seek(max(FINGERPRINT_BYTES, size - FINGERPRINT_BYTES))
+            digest.update(file.read())
+    return size, digest.hexdigest()
+
+
+@dataclasses.dataclass(frozen=True)
+class SharedFiles:
+    """What a Dask worker must see as the client does to read a long task file itself and write its results
+    (docs/batch.md): the task file at the absolute ``path``, whose ``size`` and ``digest`` (``file_fingerprint``)
+    the client saw, and, when results are written, the ``output`` folder (absolute), in which the client put a
+    file named ``marker`` that holds ``token``."""
+
+    path: str
+    size: int
+    digest: str
+    output: str = ""
+    marker: str = ""
+    token: str = ""
+
+    def missing(self) -> str:
+        """Why this process does not see the client's files: '' when it does, else what it sees instead."""
+        if not os.path.isfile(self.path):  # not opened: a pipe there would block
+            return f"does not see the task file {self.path} (no file there)"
+        try:
+            size, digest = file_fingerprint(self.path)
+        except OSError as exc:
+            return f"cannot read the task file {self.path} ({exc.strerror or exc})"
+        if (size, digest) != (self.size, self.digest):
+            return f"sees another file at {self.path} ({size:,} bytes; the client's: {self.size:,} bytes)"
+        if self.output:
+            try:
+                token = (pathlib.Path(self.output) / self.marker).read_text()
+            except OSError:
+                token = None
+            if token != self.token:
+                return f"does not see the client's output folder {self.output}"
+        return ""
 
 
 def summarize(outputs: np.ndarray, times: np.ndarray) -> dict:
@@ -97,22 +147,35 @@ def run_streamed(
     mode: str = "table",
     keys: Sequence[str] | None = None,
     output: pathlib.Path | None = None,
+    shared: SharedFiles | None = None,
 ) -> list[dict]:
     """Worker side for a long task file (docs/streaming.md): each run reads the task, runs the core and, in
     'parquet' mode, writes its result file a part at a time (``analyze_chunks``, ``writers.TableWriter``: under a
     hidden name in ``output``, renamed when complete), so that memory holds a part whatever the task's length.
-    Outcomes as ``run_chunk``'s; 'parquet' gives ``written`` (the file) instead of bytes, 'table' the table."""
+    Outcomes as ``run_chunk``'s; 'parquet' gives ``written`` (the file, relative to ``output``) instead of bytes,
+    'table' the table. ``shared`` (a Dask worker): the files as the client saw them, checked first (BatchError
+    when this worker does not see them); the task is read at ``shared.path``, the results written in
+    ``shared.output``."""
     from shoulder_fmu.analysis import analyze_chunks
     from shoulder_fmu.formats import open_task
 
     outcomes, process = [], f"{socket.gethostname()}:{os.getpid()}"
+    path = spec.path
+    if shared is not None:
+        unseen = shared.missing()
+        if unseen:  # raised: Dask tries the chunk again, perhaps on another worker
+            raise BatchError(
+                f"the Dask worker {process} {unseen}: it reads a long task itself, from a filesystem every "
+                "worker sees at the same path"
+            )
+        path, output = pathlib.Path(shared.path), pathlib.Path(shared.output) if shared.output else output
     for i, run in enumerate(runs):
         start = time.perf_counter()
         outcome = {"subject": run.id, "status": "ok", "error": "", "summary": None, "process": process}
         writer = summary = None
         try:
             read = open_task(
-                spec.path,
+                path,
                 spec.format,
                 spec.side,
                 spec.mapping,
@@ -134,7 +197,7 @@ def run_streamed(
             outcome["summary"] = summary_row(summary)
             if writer is not None:
                 writer.close({METADATA_KEY: json.dumps({"key": keys[i], "summary": outcome["summary"]})})
-                outcome["written"] = str(writer.path)
+                outcome["written"] = str(writer.path.relative_to(output))
             elif mode == "table":
                 outcome["table"] = pd.concat(parts, ignore_index=True)
         except Exception as exc:  # bad input (InputError, its line), or a bug: reported, the other runs go on
