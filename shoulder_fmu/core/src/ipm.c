@@ -149,106 +149,107 @@ static int check_input(const sm_ipm_settings* set, int n, int m, const double* A
 }
 
 /* ---- reduction ------------------------------------------------------------------------------------------
- * Rows are equilibrated (unit norm). Householder reflections with column pivoting (the rank) and row pivoting
- * (the largest entry of the column as pivot) triangularise the free columns: Q^T A_F = [R; 0]. Applied to the
- * bounded columns and the right-hand side, the rows below R are the equalities on the bounded variables alone,
- * which row-pivoted Gram-Schmidt makes orthonormal (orthonormalise_rows). The row pivoting keeps the
- * reflectors as sparse as the columns: a free column with one nonzero (an SC force component, in its own force
- * row) needs no reflection, and a reflector only touches the rows where it is nonzero. */
+ * Rows are equilibrated (unit norm). Gaussian elimination of the free columns, pivoted for sparsity within a
+ * threshold of each column's largest entry (Markowitz), leaves kf pivot rows (an upper-triangular system in the
+ * free variables) and below them rows without free variables: the equalities on the bounded variables alone,
+ * which row-pivoted Gram-Schmidt makes orthonormal (orthonormalise_rows). The free columns are sparse (a contact
+ * force enters the force rows of its two bodies and a few moment rows): a column with one nonzero (an SC force
+ * component, in its own force row) costs nothing, and a pivot row is subtracted only from the rows where its
+ * column is nonzero. */
+#define PIVOT_THRESHOLD 0.1 /* a pivot is at least this share of its column's largest entry (growth <= 11 a step) */
+
 static void swap_rows(sm_ipm_work* w, int a, int b) {
     double t[SM_IPM_N];
-    memcpy(t, w->Abar[a], sizeof t);
-    memcpy(w->Abar[a], w->Abar[b], sizeof t);
-    memcpy(w->Abar[b], t, sizeof t);
+    const size_t size = (size_t)w->nb * sizeof t[0];
+    memcpy(t, w->Abar[a], size);
+    memcpy(w->Abar[a], w->Abar[b], size);
+    memcpy(w->Abar[b], t, size);
     const double s = w->bbar[a];
     w->bbar[a] = w->bbar[b];
     w->bbar[b] = s;
 }
 
-/* Step k: H = I - beta v v^T with v = Qf[k][k..m) (zero where the column is), applied to rows k..m-1. */
-static void reflect_rows(sm_ipm_work* w, int k) {
-    const int m = w->m, nb = w->nb;
-    const double* v = w->Qf[k];
-    const double beta = w->free_beta[k];
-    int rows[SM_IPM_M], n = 0;
-    for (int i = k; i < m; i++)
-        if (v[i] != 0.0) rows[n++] = i;
-    double t[SM_IPM_N], tb = 0.0;
-    memset(t, 0, (size_t)nb * sizeof *t);
-    for (int q = 0; q < n; q++) {
-        axpy(t, v[rows[q]], w->Abar[rows[q]], nb);
-        tb += v[rows[q]] * w->bbar[rows[q]];
+/* Step k's pivot among rows k..m-1 and free columns k..nf-1: an entry of at least PIVOT_THRESHOLD of its
+ * column's largest, in a column whose largest is at least that share of the largest left (so that the rank is
+ * decided on magnitudes), with the fewest other nonzeros in its row and column; 0 when every entry left is below
+ * RANK_TOL x the largest of the free columns (the rank is k). */
+static int choose_pivot(const sm_ipm_work* w, int k, double largest, int* row, int* col) {
+    const int m = w->m, nf = w->nf;
+    int in_row[SM_IPM_M] = {0}, in_col[SM_IPM_N] = {0};
+    double col_max[SM_IPM_N] = {0.0}, big = 0.0;
+    for (int c = k; c < nf; c++)
+        for (int i = k; i < m; i++) {
+            const double a = fabs(w->Qf[c][i]);
+            if (a == 0.0) continue;
+            in_row[i]++;
+            in_col[c]++;
+            col_max[c] = max2(col_max[c], a);
+        }
+    for (int c = k; c < nf; c++) big = max2(big, col_max[c]);
+    if (big <= RANK_TOL * largest) return 0;
+    long best = -1;
+    double best_a = 0.0;
+    for (int c = k; c < nf; c++) {
+        if (col_max[c] < PIVOT_THRESHOLD * big) continue;
+        for (int i = k; i < m; i++) {
+            const double a = fabs(w->Qf[c][i]);
+            if (a < PIVOT_THRESHOLD * col_max[c]) continue;
+            const long fill = (long)(in_row[i] - 1) * (in_col[c] - 1);
+            if (best < 0 || fill < best || (fill == best && a > best_a)) {
+                best = fill;
+                best_a = a;
+                *row = i;
+                *col = c;
+            }
+        }
     }
-    for (int q = 0; q < n; q++) {
-        axpy(w->Abar[rows[q]], -beta * v[rows[q]], t, nb);
-        w->bbar[rows[q]] -= beta * v[rows[q]] * tb;
-    }
+    return 1;
 }
 
-/* Householder QR of the free columns (Qf[c], length m) with column and row pivoting; returns their rank kf.
- * Leaves R in Rf, the reflectors in Qf[k][k..m) with free_beta[k], the row swapped into place k in free_row[k]. */
+/* Gaussian elimination of the free columns (Qf[c], length m); returns their rank kf. Leaves the pivot rows'
+ * free entries in Uf (upper triangular, kf x nf), step k's multipliers in Qf[k][k+1..m) and the row swapped into
+ * place k in free_row[k]; the rows without free variables are moved to the top of Abar. */
 static int eliminate_free_columns(sm_ipm_work* w) {
-    const int m = w->m, nf = w->nf;
+    const int m = w->m, nf = w->nf, nb = w->nb;
     double largest = 0.0;
-    for (int c = 0; c < nf; c++) largest = max2(largest, sqrt(dot(w->Qf[c], w->Qf[c], m)));
-    int k = 0;
-    for (; k < nf && k < m; k++) {
-        int p = k;
-        double best = -1.0;
-        for (int c = k; c < nf; c++) {
-            const double nrm = dot(w->Qf[c] + k, w->Qf[c] + k, m - k);
-            if (nrm > best) {
-                best = nrm;
-                p = c;
-            }
-        }
-        if (sqrt(best) <= RANK_TOL * largest) break;
-        if (p != k) {
+    for (int c = 0; c < nf; c++) largest = max2(largest, norm_inf(w->Qf[c], m));
+    int k = 0, row = 0, col = 0;
+    for (; k < nf && k < m && choose_pivot(w, k, largest, &row, &col); k++) {
+        if (col != k) {
             double t[SM_IPM_M];
             memcpy(t, w->Qf[k], sizeof t);
-            memcpy(w->Qf[k], w->Qf[p], sizeof t);
-            memcpy(w->Qf[p], t, sizeof t);
+            memcpy(w->Qf[k], w->Qf[col], sizeof t);
+            memcpy(w->Qf[col], t, sizeof t);
             const int v = w->free_var[k];
-            w->free_var[k] = w->free_var[p];
-            w->free_var[p] = v;
-            for (int c = 0; c < k; c++) {
-                const double r = w->Rf[c][k];
-                w->Rf[c][k] = w->Rf[c][p];
-                w->Rf[c][p] = r;
+            w->free_var[k] = w->free_var[col];
+            w->free_var[col] = v;
+            for (int p = 0; p < k; p++) {
+                const double u = w->Uf[p][k];
+                w->Uf[p][k] = w->Uf[p][col];
+                w->Uf[p][col] = u;
             }
         }
-        int q = k;
-        for (int i = k + 1; i < m; i++)
-            if (fabs(w->Qf[k][i]) > fabs(w->Qf[k][q])) q = i;
-        w->free_row[k] = q;
-        if (q != k) {
-            swap_rows(w, k, q);
+        w->free_row[k] = row;
+        if (row != k) {
+            swap_rows(w, k, row);
             for (int c = k; c < nf; c++) {
                 const double t = w->Qf[c][k];
-                w->Qf[c][k] = w->Qf[c][q];
-                w->Qf[c][q] = t;
+                w->Qf[c][k] = w->Qf[c][row];
+                w->Qf[c][row] = t;
             }
         }
-        double* v = w->Qf[k];
-        const double head = v[k], norm = sqrt(best);
-        if (best == head * head) { /* nothing below the pivot: no reflection */
-            w->free_beta[k] = 0.0;
-            w->Rf[k][k] = head;
-            v[k] = 0.0;
-        } else {
-            const double alpha = head > 0 ? -norm : norm;
-            v[k] = head - alpha;
-            w->free_beta[k] = 1.0 / (norm * (norm + fabs(head)));
-            w->Rf[k][k] = alpha;
-            for (int c = k + 1; c < nf; c++) {
-                const double d = w->free_beta[k] * dot(v + k, w->Qf[c] + k, m - k);
-                axpy(w->Qf[c] + k, -d, v + k, m - k);
-            }
-            reflect_rows(w, k);
+        for (int c = k; c < nf; c++) w->Uf[k][c] = w->Qf[c][k];
+        const double pivot = w->Qf[k][k];
+        for (int i = k + 1; i < m; i++) {
+            if (w->Qf[k][i] == 0.0) continue;
+            const double l = w->Qf[k][i] / pivot;
+            w->Qf[k][i] = l; /* kept for map_back */
+            for (int c = k + 1; c < nf; c++) w->Qf[c][i] -= l * w->Uf[k][c];
+            axpy(w->Abar[i], -l, w->Abar[k], nb);
+            w->bbar[i] -= l * w->bbar[k];
         }
-        for (int c = k + 1; c < nf; c++) w->Rf[k][c] = w->Qf[c][k];
     }
-    /* the rows below R are the equalities on the bounded variables: moved to the top */
+    /* the rows below the pivot rows are the equalities on the bounded variables: moved to the top */
     memmove(w->Abar[0], w->Abar[k], (size_t)(m - k) * sizeof w->Abar[0]);
     memmove(w->bbar, w->bbar + k, (size_t)(m - k) * sizeof w->bbar[0]);
     return k;
@@ -621,17 +622,17 @@ static void map_back(const sm_ipm_work* w, const double* A, const double* b, con
     if (w->kf == 0) return;
     /* free variables: R x_free = (Q^T (b - A_fixed x_fixed - A_bounded x_bounded))[0..kf), row-equilibrated */
     for (int i = 0; i < m; i++) t[i] = (b[i] - dot(A + (size_t)i * n, x, n)) * w->row_scale[i]; /* (x free = 0 here) */
-    for (int k = 0; k < w->kf; k++) { /* the reduction's row swaps and reflections, in order */
+    for (int k = 0; k < w->kf; k++) { /* the reduction's row swaps and eliminations, in order */
         const int q = w->free_row[k];
         const double s = t[k];
         t[k] = t[q];
         t[q] = s;
-        axpy(t + k, -w->free_beta[k] * dot(w->Qf[k] + k, t + k, m - k), w->Qf[k] + k, m - k);
+        for (int i = k + 1; i < m; i++) t[i] -= w->Qf[k][i] * t[k];
     }
     for (int k = w->kf - 1; k >= 0; k--) {
         c[k] = t[k];
-        for (int p = k + 1; p < w->kf; p++) c[k] -= w->Rf[k][p] * c[p];
-        c[k] /= w->Rf[k][k];
+        for (int p = k + 1; p < w->kf; p++) c[k] -= w->Uf[k][p] * c[p];
+        c[k] /= w->Uf[k][k];
     }
     for (int k = 0; k < w->kf; k++) x[w->free_var[k]] = c[k];
 }

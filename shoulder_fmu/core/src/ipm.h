@@ -2,7 +2,7 @@
  * shoulder.h; the layout is here so that sm_data can hold a workspace by value (copied with memcpy).
  *
  * The solver works on a reduced problem (docs/solver.md): fixed variables are substituted, the free
- * (unbounded, cost-free) ones are eliminated exactly by Householder reflections of their columns, and the
+ * (unbounded, cost-free) ones are eliminated exactly by sparse Gaussian elimination of their columns, and the
  * remaining equalities are replaced by an equivalent set with orthonormal rows. Only the bounded variables
  * enter the interior-point iterations. */
 #ifndef SM_IPM_H
@@ -23,10 +23,9 @@ struct sm_ipm_work {
     int bounded[SM_IPM_N];           /* reduced index -> caller index */
     int free_var[SM_IPM_N];          /* free variables in pivot order -> caller index */
     double row_scale[SM_IPM_M];      /* 1 / |row i of A| */
-    double Qf[SM_IPM_N][SM_IPM_M];   /* free columns, then reflector k in Qf[k][k..m) (first kf) */
-    double Rf[SM_IPM_M][SM_IPM_M];   /* the triangular factor of the free columns, kf x kf */
-    double free_beta[SM_IPM_M];      /* reflector k is I - free_beta[k] v v^T (0: none) ... */
-    int free_row[SM_IPM_M];          /* ... applied after swapping rows k and free_row[k] */
+    double Qf[SM_IPM_N][SM_IPM_M];   /* free columns, then step k's multipliers in Qf[k][k+1..m) (first kf) */
+    double Uf[SM_IPM_M][SM_IPM_N];   /* the pivot rows' free entries, upper triangular, kf x nf */
+    int free_row[SM_IPM_M];          /* step k swapped rows k and free_row[k] before its elimination */
     double Abar[SM_IPM_M][SM_IPM_N]; /* r x nb equalities on the bounded variables, orthonormal rows */
     double bbar[SM_IPM_M];
     /* the reduced problem in scaled units: x = x_caller / tau, objective = kappa * caller objective */
