@@ -311,20 +311,21 @@ void sm_write_outputs(const sm_model* m, const sm_data* d, double* out) {
     sm_force_outputs(m, d, out);
 }
 
-/* Every stage of a frame up to the load-sharing problem; on bad input the outputs hold only the status. */
-static sm_status prepare_frame(const sm_model* m, sm_data* d, const sm_input* in) {
+/* Every stage of a frame up to the load-sharing problem (drawn: see sm_muscle_geometry); on bad input the
+ * outputs hold only the status. */
+static sm_status prepare_frame(const sm_model* m, sm_data* d, const sm_input* in, int drawn) {
     d->status = SM_OK;
     d->message[0] = '\0';
     if (sm_check_input(m, d, in) != SM_OK) return (sm_status)d->status;
     sm_kinematics(m, d);
-    sm_muscle_geometry(m, d);
+    sm_muscle_geometry(m, d, drawn);
     sm_external_loads(m, d);
     return (sm_status)d->status;
 }
 
-sm_status sm_step(const sm_model* m, sm_data* d, const sm_input* in, double* out) {
+static sm_status step(const sm_model* m, sm_data* d, const sm_input* in, double* out, int drawn) {
     memset(out, 0, SM_NOUT * sizeof(double));
-    if (prepare_frame(m, d, in) >= SM_DISCARD) {
+    if (prepare_frame(m, d, in, drawn) >= SM_DISCARD) {
         out[SM_OUT_FRAME_STATUS] = d->status;
         return (sm_status)d->status;
     }
@@ -333,9 +334,11 @@ sm_status sm_step(const sm_model* m, sm_data* d, const sm_input* in, double* out
     return (sm_status)d->status;
 }
 
+sm_status sm_step(const sm_model* m, sm_data* d, const sm_input* in, double* out) { return step(m, d, in, out, 0); }
+
 sm_status sm_frame_problem(const sm_model* m, sm_data* d, const sm_input* in, int relax_capacity, double* A, double* b,
                            double* cost, double* lo, double* hi) {
-    if (prepare_frame(m, d, in) >= SM_DISCARD) return (sm_status)d->status;
+    if (prepare_frame(m, d, in, 0) >= SM_DISCARD) return (sm_status)d->status;
     sm_assemble(m, d);
     if (relax_capacity) sm_relax_capacity(d);
     memcpy(A, d->A, sizeof d->A);
@@ -450,7 +453,7 @@ sm_status sm_run_geometry(const sm_model* m, sm_data* d, int n, const sm_input* 
     double scratch[SM_NOUT];
     int worst = SM_OK;
     for (int i = 0; i < n; i++) {
-        const sm_status s = sm_step(m, d, &in[i], out ? out + (size_t)i * SM_NOUT : scratch);
+        const sm_status s = step(m, d, &in[i], out ? out + (size_t)i * SM_NOUT : scratch, 1);
         if (status) status[i] = s;
         if ((int)s > worst) worst = s;
         if (s >= SM_DISCARD)

@@ -11,7 +11,7 @@
  * centre, the path length changes by -(r x u) . a per radian. */
 #include "sm_geometry.h"
 
-/* Alternations of the two wraps of a two-obstacle segment (they settle to 1e-12 m in a few). */
+/* Alternations of the two wraps of a two-obstacle segment at most (they settle to 1e-12 m in a few). */
 #define TWO_OBSTACLE_ITERATIONS 30
 
 /* The frame a body's attachments are fixed in (the forearm's: at mid-pronation). */
@@ -112,7 +112,7 @@ static void add_node(path_nodes* pn, const double p[3], int body, int arc) {
 }
 
 /* One segment a -> b over its wraps (at most two; with two the shortest path over both): adds the tangent points
- * to the nodes and the drawn points to the polyline. */
+ * to the nodes and the drawn points (narc per wrap at most) to the polyline. */
 static void wrap_segment(const sm_model* m, sm_data* d, int strand, const int* wraps, int nw, const double a[3],
                          const double b[3], int narc, path_nodes* pn, double (*poly)[3], int* npoly) {
     sm_wrap_path w[SM_MAXSEGWRAP];
@@ -120,9 +120,9 @@ static void wrap_segment(const sm_model* m, sm_data* d, int strand, const int* w
     if (nw == 1) {
         hit[0] = wrap_over(m, d, strand, wraps[0], a, b, narc, &w[0]);
     } else if (nw == 2) {
-        /* alternate the shortest path over each given the other's tangent point until it settles (without the
-         * drawn arc points), then once more with them. The first pass starts where the path left the first
-         * obstacle last frame (the second's stored start, when it is an ellipsoid with one): from a, both
+        /* alternate the shortest path over each given the other's tangent point until it settles: the pass
+         * whose second wrap started where its first wrap leaves. The first pass starts where the path left the
+         * first obstacle last frame (the second's stored start, when it is an ellipsoid with one): from a, both
          * obstacles' ends would move far from their stored ones and start cold every frame. */
         double leave_first[3];
         const sm_obstacle* second = &m->obstacle[m->strand[strand].obstacle[wraps[1]]];
@@ -135,15 +135,13 @@ static void wrap_segment(const sm_model* m, sm_data* d, int strand, const int* w
         } else {
             v3_copy(leave_first, a);
         }
-        for (int iter = 0; iter <= TWO_OBSTACLE_ITERATIONS; iter++) {
-            const int last = iter == TWO_OBSTACLE_ITERATIONS, drawn = last ? narc : 0;
-            hit[1] = wrap_over(m, d, strand, wraps[1], leave_first, b, drawn, &w[1]);
-            hit[0] = wrap_over(m, d, strand, wraps[0], a, hit[1] ? w[1].t0 : b, drawn, &w[0]);
-            if (last) break;
+        for (int iter = 0; iter < TWO_OBSTACLE_ITERATIONS; iter++) {
+            hit[1] = wrap_over(m, d, strand, wraps[1], leave_first, b, narc, &w[1]);
+            hit[0] = wrap_over(m, d, strand, wraps[0], a, hit[1] ? w[1].t0 : b, narc, &w[0]);
             double moved[3];
             v3_sub(moved, hit[0] ? w[0].t1 : a, leave_first);
             v3_copy(leave_first, hit[0] ? w[0].t1 : a);
-            if (iter > 0 && v3_norm(moved) < 1e-12) iter = TWO_OBSTACLE_ITERATIONS - 1; /* settled: the drawn pass */
+            if (v3_norm(moved) < 1e-12) break;
         }
     }
     for (int k = 0; k < nw; k++) {
@@ -162,8 +160,9 @@ static void wrap_segment(const sm_model* m, sm_data* d, int strand, const int* w
     }
 }
 
-static void strand_path(const sm_model* m, sm_data* d, int strand, double angle, path_nodes* pn, double (*poly)[3],
-                        int* npoly) {
+/* A strand's path nodes, and its polyline (with the points inside its contact arcs only when drawn). */
+static void strand_path(const sm_model* m, sm_data* d, int strand, double angle, int drawn, path_nodes* pn,
+                        double (*poly)[3], int* npoly) {
     const sm_strand* s = &m->strand[strand];
     double p[SM_MAXPOINT][3];
     for (int k = 0; k < s->npoint; k++) {
@@ -180,7 +179,7 @@ static void strand_path(const sm_model* m, sm_data* d, int strand, double angle,
             if (k == s->last[j] || wrap_engages(m, d, strand, j, p[k], p[k + 1])) on[j] = k;
     }
     /* the drawn arcs share what the polyline has left after the points and the tangent points */
-    const int narc = s->nwrap ? (SM_MAXPATH - s->npoint - 2 * s->nwrap) / s->nwrap : 0;
+    const int narc = drawn && s->nwrap ? (SM_MAXPATH - s->npoint - 2 * s->nwrap) / s->nwrap : 0;
     pn->n = pn->wrapped = 0;
     pn->length = 0.0;
     *npoly = 0;
@@ -275,7 +274,7 @@ static void moving_couple(const sm_model* m, const sm_data* d, int strand, const
 static const unsigned ARM = 1u << SM_BODY_HUMERUS | 1u << SM_BODY_FOREARM | 1u << SM_BODY_HAND;
 static unsigned group_of(int body) { return body >= SM_BODY_HUMERUS ? ARM : 1u << body; }
 
-void sm_muscle_geometry(const sm_model* m, sm_data* d) {
+void sm_muscle_geometry(const sm_model* m, sm_data* d, int drawn) {
     double rate[3];
     const double angle = moving_angle(m, d, rate);
     const unsigned eq_set[SM_NEQBODY] = {ARM, 1u << SM_BODY_SCAPULA, 1u << SM_BODY_CLAVICLE,
@@ -292,7 +291,8 @@ void sm_muscle_geometry(const sm_model* m, sm_data* d) {
         path_nodes pn = {0};
         double scratch[SM_MAXPATH][3];
         int npoly;
-        strand_path(m, d, k, angle, &pn, first ? d->muscle_path[i] : scratch, first ? &d->muscle_npath[i] : &npoly);
+        strand_path(m, d, k, angle, drawn, &pn, first ? d->muscle_path[i] : scratch,
+                    first ? &d->muscle_npath[i] : &npoly);
         d->muscle_length[i] += s->weight * pn.length;
         if (pn.wrapped > d->muscle_wrapped[i]) d->muscle_wrapped[i] = pn.wrapped;
         for (int e = 0; e < SM_NEQBODY; e++)

@@ -147,7 +147,9 @@ struct sm_data {
 /* Stages of one frame, in the order sm_step (model.c) calls them. Each takes (const model, data). */
 sm_status sm_check_input(const sm_model* m, sm_data* d, const sm_input* in);
 void sm_kinematics(const sm_model* m, sm_data* d);
-void sm_muscle_geometry(const sm_model* m, sm_data* d);
+/* drawn: the paths' polylines get the points inside their contact arcs too (muscle_path; else only the
+ * attachments, via points and tangent points), for sm_run_geometry. The forces do not depend on it. */
+void sm_muscle_geometry(const sm_model* m, sm_data* d, int drawn);
 void sm_external_loads(const sm_model* m, sm_data* d);
 void sm_solve_forces(const sm_model* m, sm_data* d);
 void sm_write_outputs(const sm_model* m, const sm_data* d, double* out);
