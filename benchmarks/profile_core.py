@@ -1,7 +1,7 @@
 """Where a frame's time goes: instruction counts of the native pipeline per function, with callgrind (valgrind),
 reproducibly (instructions, not seconds: the machine's load does not change them).
 
-    .venv/bin/python benchmarks/profile_core.py [--frames 400] [--motion random|reach] [--flags "-O3 ..."]
+    .venv/bin/python benchmarks/profile_core.py [--frames 400] [--motion random|reach|shift] [--flags "-O3 ..."]
 
 Compiles the core's sources with benchmarks/profile_frames.c (N frames through sm_run, static, no Python:
 random postures, each far from the last, or a reach, warm-started frame after frame) with the given
@@ -21,6 +21,11 @@ import tempfile
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 CORE = ROOT / "shoulder_fmu" / "core"
+MOTIONS = {
+    "random": "random static postures",
+    "reach": "frames of a static reach",
+    "shift": "frames of the shift recording (static)",
+}
 
 
 def build(flags: str, folder: pathlib.Path) -> pathlib.Path:
@@ -85,9 +90,10 @@ def main() -> None:
     parser.add_argument("--frames", type=int, default=400)
     parser.add_argument(
         "--motion",
-        choices=("random", "reach"),
+        choices=tuple(MOTIONS),
         default="random",
-        help="random postures, or the reach of fmu_throughput.py (100 frames moving, then held)",
+        help="random postures, the reach of fmu_throughput.py (100 frames moving, then held), or the never-still "
+        "shift of long_recording.py",
     )
     parser.add_argument("--flags", default="-O3 -fno-semantic-interposition", help="optimisation flags of the build")
     parser.add_argument("--top", type=int, default=16, help="functions to list")
@@ -99,7 +105,7 @@ def main() -> None:
         folder = pathlib.Path(scratch)
         total, rows = profile(build(args.flags, folder), args.frames, args.motion, folder)
     per_frame = total / args.frames
-    what = "random static postures" if args.motion == "random" else "frames of a static reach"
+    what = MOTIONS[args.motion]
     print(f"{args.frames} {what} through sm_run, built with {args.flags}: {per_frame:,.0f} instructions per frame")
     print(f"{'instructions/frame':>18s} {'share':>6s}  function (inclusive)")
     seen = set()
