@@ -45,18 +45,22 @@ static double moving_angle(const sm_model* m, const sm_data* d, double rate[3]) 
     return m->moving.phi + acos(c);
 }
 
-/* The obstacle's centre and axes (rows), global. */
-static void obstacle_pose(const sm_data* d, const sm_obstacle* o, double c[3], double axes[9]) {
-    attachment(d, o->body, o->centre, c);
-    m3_mul_bt(axes, o->axes, attachment_frame(d, o->body));
+/* Every obstacle's centre and axes (rows), global, for the frame's paths. */
+static void obstacle_poses(const sm_model* m, sm_data* d) {
+    for (int k = 0; k < m->nobstacle; k++) {
+        const sm_obstacle* o = &m->obstacle[k];
+        attachment(d, o->body, o->centre, d->obstacle_centre[k]);
+        m3_mul_bt(d->obstacle_axes[k], o->axes, attachment_frame(d, o->body));
+    }
 }
 
-/* Whether a bounded cylinder lets segment a-b wrap: not when both ends lie beyond its ends (judged on the segment's
- * own points, so that the obstacles of a two-obstacle segment settle). */
-static int within_cylinder(const sm_data* d, const sm_obstacle* o, const double a[3], const double b[3]) {
-    double c[3], axes[9], ra[3], rb[3];
+/* Whether a bounded cylinder (obstacle k) lets segment a-b wrap: not when both ends lie beyond its ends (judged
+ * on the segment's own points, so that the obstacles of a two-obstacle segment settle). */
+static int within_cylinder(const sm_model* m, const sm_data* d, int k, const double a[3], const double b[3]) {
+    const sm_obstacle* o = &m->obstacle[k];
+    const double *c = d->obstacle_centre[k], *axes = d->obstacle_axes[k];
+    double ra[3], rb[3];
     if (o->kind != SM_OBSTACLE_CYLINDER || o->size[1] <= 0) return 1;
-    obstacle_pose(d, o, c, axes);
     v3_sub(ra, a, c);
     v3_sub(rb, b, c);
     return fabs(v3_dot(ra, &axes[6])) <= o->size[1] || fabs(v3_dot(rb, &axes[6])) <= o->size[1];
@@ -68,8 +72,7 @@ static int wrap_over(const sm_model* m, sm_data* d, int strand, int j, const dou
                      sm_wrap_path* w) {
     const sm_strand* s = &m->strand[strand];
     const sm_obstacle* o = &m->obstacle[s->obstacle[j]];
-    double c[3], axes[9];
-    obstacle_pose(d, o, c, axes);
+    const double *c = d->obstacle_centre[s->obstacle[j]], *axes = d->obstacle_axes[s->obstacle[j]];
     switch (o->kind) {
     case SM_OBSTACLE_SPHERE: return sm_wrap_sphere(w, a, b, c, o->size[0], narc);
     case SM_OBSTACLE_CYLINDER: {
@@ -84,22 +87,19 @@ static int wrap_over(const sm_model* m, sm_data* d, int strand, int j, const dou
 /* Whether the straight line a -> b would meet wrap j's obstacle (the test of the source models' wrapping: the
  * wrap goes to the first segment of its range that it would change). */
 static int wrap_engages(const sm_model* m, sm_data* d, int strand, int j, const double a[3], const double b[3]) {
-    const sm_strand* s = &m->strand[strand];
-    const sm_obstacle* o = &m->obstacle[s->obstacle[j]];
-    if (o->kind == SM_OBSTACLE_ELLIPSOID) {
-        double c[3], axes[9];
-        obstacle_pose(d, o, c, axes);
-        return sm_ellipsoid_cut(a, b, c, axes, o->size);
-    }
+    const int k = m->strand[strand].obstacle[j];
+    const sm_obstacle* o = &m->obstacle[k];
+    if (o->kind == SM_OBSTACLE_ELLIPSOID)
+        return sm_ellipsoid_cut(a, b, d->obstacle_centre[k], d->obstacle_axes[k], o->size);
     sm_wrap_path w;
-    return within_cylinder(d, o, a, b) && wrap_over(m, d, strand, j, a, b, 0, &w) != 0;
+    return within_cylinder(m, d, k, a, b) && wrap_over(m, d, strand, j, a, b, 0, &w) != 0;
 }
 
 /* The nodes of a strand's path: its points and the tangent points of its wraps, each with its body; arc[k]: node
- * k to k + 1 runs on an obstacle. */
+ * k to k + 1 runs on an obstacle; dir[k]: the unit direction from node k to k + 1 (the pull there). */
 typedef struct {
     int n, wrapped;
-    double p[SM_MAXNODE][3];
+    double p[SM_MAXNODE][3], dir[SM_MAXNODE][3];
     int body[SM_MAXNODE], arc[SM_MAXNODE];
     int point_node[SM_MAXPOINT]; /* the node of each path point */
     double length;
@@ -125,13 +125,11 @@ static void wrap_segment(const sm_model* m, sm_data* d, int strand, const int* w
          * first obstacle last frame (the second's stored start, when it is an ellipsoid with one): from a, both
          * obstacles' ends would move far from their stored ones and start cold every frame. */
         double leave_first[3];
-        const sm_obstacle* second = &m->obstacle[m->strand[strand].obstacle[wraps[1]]];
+        const int second = m->strand[strand].obstacle[wraps[1]];
         const double* warm = d->strand_warm[strand][wraps[1]];
-        if (second->kind == SM_OBSTACLE_ELLIPSOID && v3_dot(warm, warm) > 0.5) {
-            double c[3], axes[9];
-            obstacle_pose(d, second, c, axes);
-            m3_tmulv(leave_first, axes, warm + 3);
-            v3_add(leave_first, leave_first, c);
+        if (m->obstacle[second].kind == SM_OBSTACLE_ELLIPSOID && v3_dot(warm, warm) > 0.5) {
+            m3_tmulv(leave_first, d->obstacle_axes[second], warm + 3);
+            v3_add(leave_first, leave_first, d->obstacle_centre[second]);
         } else {
             v3_copy(leave_first, a);
         }
@@ -190,15 +188,24 @@ static void strand_path(const sm_model* m, sm_data* d, int strand, double angle,
         if (k + 1 == s->npoint) break;
         int wraps[SM_MAXSEGWRAP], nw = 0;
         for (int j = 0; j < s->nwrap; j++)
-            if (on[j] == k && nw < SM_MAXSEGWRAP && within_cylinder(d, &m->obstacle[s->obstacle[j]], p[k], p[k + 1]))
+            if (on[j] == k && nw < SM_MAXSEGWRAP && within_cylinder(m, d, s->obstacle[j], p[k], p[k + 1]))
                 wraps[nw++] = j;
         wrap_segment(m, d, strand, wraps, nw, p[k], p[k + 1], narc, pn, poly, npoly);
     }
     for (int k = 0; k + 1 < pn->n; k++) {
         double t[3];
         v3_sub(t, pn->p[k + 1], pn->p[k]);
-        if (!pn->arc[k]) pn->length += v3_norm(t);
+        const double straight = v3_normalize(pn->dir[k], t);
+        if (!pn->arc[k]) pn->length += straight;
     }
+}
+
+/* The unit pull at node k towards its neighbour k + 1 (next) or k - 1. */
+static void pull_at(const path_nodes* pn, int k, int next, double u[3]) {
+    if (next)
+        v3_copy(u, pn->dir[k]);
+    else
+        v3_scale(u, pn->dir[k - 1], -1.0);
 }
 
 /* The wrench of a unit tension on a set of bodies (bit mask; moments about o): at every node in the set whose
@@ -209,7 +216,7 @@ static void set_wrench(const path_nodes* pn, unsigned set, const double o[3], do
         for (int nb = k - 1; nb <= k + 1; nb += 2) {
             if (nb < 0 || nb >= pn->n || (set >> pn->body[nb] & 1u)) continue;
             double u[3], r[3], t[3];
-            pull(u, pn->p[k], pn->p[nb]);
+            pull_at(pn, k, nb > k, u);
             v3_sub(r, pn->p[k], o);
             v3_cross(t, r, u);
             v3_addscaled(wrench, u, weight);
@@ -224,7 +231,7 @@ static void end_pull(const path_nodes* pn, int from_last, unsigned set, double p
     int k = from_last ? pn->n - 1 : 0;
     while (k + step != stop && (set >> pn->body[k + step] & 1u)) k += step;
     v3_copy(point, pn->p[k]);
-    pull(dir, pn->p[k], pn->p[k + step]);
+    pull_at(pn, k, step > 0, dir);
 }
 
 /* The scapulothoracic contact sites with the outward ribcage normal there, and the glenoid frame. */
@@ -261,11 +268,9 @@ static void moving_couple(const sm_model* m, const sm_data* d, int strand, const
     for (int k = 0; k < s->npoint; k++) {
         if (v3_dot(s->slope[k], s->slope[k]) == 0.0) continue;
         const int j = pn->point_node[k];
-        double dp[3], in[3], out[3];
+        double dp[3], in[3];
         m3_mulv(dp, attachment_frame(d, s->body[k]), s->slope[k]);
-        pull(in, pn->p[j - 1], pn->p[j]);
-        pull(out, pn->p[j], pn->p[j + 1]);
-        v3_sub(in, in, out);
+        v3_sub(in, pn->dir[j - 1], pn->dir[j]);
         dL += v3_dot(in, dp);
     }
     v3_scale(couple, rate, -dL);
@@ -285,6 +290,7 @@ void sm_muscle_geometry(const sm_model* m, sm_data* d, int drawn) {
     memset(d->muscle_wrapped, 0, sizeof d->muscle_wrapped);
     memset(d->moment_arm, 0, sizeof d->moment_arm);
     memset(d->muscle_wrench, 0, sizeof d->muscle_wrench);
+    obstacle_poses(m, d);
     for (int k = 0; k < m->nstrand; k++) {
         const sm_strand* s = &m->strand[k];
         const int i = s->muscle, first = k == 0 || m->strand[k - 1].muscle != i;

@@ -117,6 +117,7 @@ struct sm_data {
     double moment_arm[SM_NMUSCLE][SM_NARTICULATION][3];
     double muscle_wrench[SM_NMUSCLE][SM_NEQBODY][6];  /* force and moment (about its centre) of a unit tension */
     double strand_warm[SM_MAXSTRAND][SM_MAXWRAP][10]; /* ellipsoid wraps: warm start (sm_wrap_ellipsoid) */
+    double obstacle_centre[SM_MAXOBSTACLE][3], obstacle_axes[SM_MAXOBSTACLE][9]; /* this frame's, global (rows) */
     double ligament_length[SM_NLIGAMENT];
     double ligament_point[SM_NLIGAMENT][2][3];
     double ligament_dir[SM_NLIGAMENT][2][3];
