@@ -137,10 +137,14 @@ void sm_relax_capacity(sm_data* d) {
 void sm_solve_forces(const sm_model* m, sm_data* d) {
     sm_ipm_settings settings;
     sm_ipm_default_settings(&settings);
-    /* from the previous frame's solution and the bound multipliers kept in the workspace */
+    /* from the previous frame's solution and the bound multipliers kept in the workspace; when the frame before
+     * converged too, the guess goes on from the previous solution as it changed from the one before (forces change
+     * smoothly in a motion; a held posture gets its solution): 4.53 -> 4.17 iterations a frame on the long
+     * recording's moving arm (docs/solver.md) */
     settings.warm_start = d->have_solution ? 2 : 0;
     double x[SM_NX];
-    memcpy(x, d->x, sizeof x);
+    const int extrapolate = d->have_solution && d->had_solution;
+    for (int j = 0; j < SM_NX; j++) x[j] = extrapolate ? 2.0 * d->x[j] - d->x_before[j] : d->x[j];
     sm_assemble(m, d);
     int status = sm_ipm_solve(&d->ipm, &settings, SM_NX, SM_NEQ, d->A, d->b, d->cost, d->lo, d->hi, x, &d->ipm_info);
     int iterations = d->ipm_info.iterations;
@@ -159,6 +163,8 @@ void sm_solve_forces(const sm_model* m, sm_data* d) {
 
 void sm_accept_solution(const sm_model* m, sm_data* d, const double* x, int solver_status, int iterations) {
     (void)m;
+    memcpy(d->x_before, d->x, sizeof d->x);
+    d->had_solution = d->have_solution;
     memcpy(d->x, x, sizeof d->x);
     d->have_solution = solver_status == SM_IPM_CONVERGED;
     d->solver_status = solver_status;

@@ -132,11 +132,11 @@ struct sm_data {
     double seg_alpha[SM_NSEG][3];                                 /* angular acceleration, global */
     double joint_force[SM_NJOINT][3], joint_moment[SM_NJOINT][3]; /* external loads */
     double joint_static_force[SM_NJOINT][3], joint_static_moment[SM_NJOINT][3]; /* without inertial terms */
-    /* the load-sharing problem (force.c): A x = b (row-major SM_NEQ x SM_NX), bounds, cost; the solution x is
-     * also the next frame's warm start */
+    /* the load-sharing problem (force.c): A x = b (row-major SM_NEQ x SM_NX), bounds, cost; the solution x and
+     * the frame before's (x_before) give the next frame's warm start */
     double A[SM_NEQ * SM_NX], b[SM_NEQ], lo[SM_NX], hi[SM_NX], cost[SM_NX];
-    double x[SM_NX];
-    int have_solution;
+    double x[SM_NX], x_before[SM_NX];
+    int have_solution, had_solution; /* x, and x_before, converged */
     int capacity_exceeded, solver_status, solver_iterations;
     double residual, objective;
     sm_ipm_work ipm;
