@@ -133,6 +133,8 @@ static void wrap_segment(const sm_model* m, sm_data* d, int strand, const int* w
         } else {
             v3_copy(leave_first, a);
         }
+        double before[3]; /* the move of the pass before, when both obstacles were wrapped in it */
+        int plain = 0;    /* passes since the last extrapolation */
         for (int iter = 0; iter < TWO_OBSTACLE_ITERATIONS; iter++) {
             hit[1] = wrap_over(m, d, strand, wraps[1], leave_first, b, narc, &w[1]);
             hit[0] = wrap_over(m, d, strand, wraps[0], a, hit[1] ? w[1].t0 : b, narc, &w[0]);
@@ -140,6 +142,15 @@ static void wrap_segment(const sm_model* m, sm_data* d, int strand, const int* w
             v3_sub(moved, hit[0] ? w[0].t1 : a, leave_first);
             v3_copy(leave_first, hit[0] ? w[0].t1 : a);
             if (v3_norm(moved) < 1e-12) break;
+            plain = hit[0] && hit[1] ? plain + 1 : 0;
+            /* the alternation converges linearly (each move about a tenth of the one before when both wrap):
+             * after two plain passes, Aitken's extrapolation to the limit of the moves' geometric series */
+            if (plain == 2) {
+                const double ratio = v3_dot(moved, before) / v3_dot(before, before);
+                if (ratio > 0.0 && ratio < 0.9) v3_addscaled(leave_first, moved, ratio / (1.0 - ratio));
+                plain = 0;
+            }
+            v3_copy(before, moved);
         }
     }
     for (int k = 0; k < nw; k++) {
