@@ -393,6 +393,60 @@ def test_the_progress_bar_shows_on_a_terminal_only(tmp_path, monkeypatch, capsys
     assert "frames" in bar and note.startswith("shoulder-fmu: note: the ") and "line 901" in error
 
 
+def test_an_opensim_file_through_a_joint_mapping_is_read_a_part_at_a_time(tmp_path, monkeypatch, capsys):
+    """A long .mot of joint coordinates (the shipped mapping's sources) read in parts and mapped a part at a time:
+    the task of the whole-file reader bit for bit, the task's angles as written, the analysis of the task; an
+    elevation out of range late in the file is named by its line."""
+    from shoulder_fmu import cli
+    from shoulder_fmu import task as task_module
+    from shoulder_fmu.formats import open_task, read_task_any
+    from shoulder_fmu.formats.mapping import DEFAULT_MAPPING
+    from shoulder_fmu.task import validate_chunks
+    from shoulder_fmu.writers import TableWriter
+
+    monkeypatch.setattr(task_module, "PART_ROWS", 400)
+    task = fast_task(2000)
+    sources = {  # the shipped mapping, right arm: each of these inputs is its source with sign +1
+        "spine_couple_rx": "trunk_flexion_deg",
+        "right_shoulder_couple_rz": "shoulder_plane_of_elevation_deg",
+        "right_shoulder_couple_rx": "shoulder_elevation_deg",
+        "right_elbow_rx": "elbow_flexion_deg",
+    }
+    others = ["spine_couple_ry", "spine_couple_rz", "right_shoulder_couple_ry"] + [f"right_wrist_r{a}" for a in "xyz"]
+    coordinates = pd.DataFrame({"time_s": task.time_s, **{s: task[c] for s, c in sources.items()}})
+    coordinates[others] = 0.0
+    path = tmp_path / "coordinates.mot"
+    with TableWriter(path) as out:
+        for start in range(0, len(task), 700):
+            out.write(coordinates.iloc[start : start + 700])
+
+    read = open_task(path, mapping=DEFAULT_MAPPING)
+    parts = list(validate_chunks(read, str(path), read.header_lines))
+    assert read.in_parts and len(parts) == 5 and read.notes == [f"joint angles mapped with {DEFAULT_MAPPING}"]
+    whole = read_task_any(path, mapping=DEFAULT_MAPPING).task
+    pd.testing.assert_frame_equal(pd.concat(parts, ignore_index=True), whole, check_exact=True)
+    for column in sources.values():  # written with 9 significant digits
+        np.testing.assert_allclose(whole[column], task[column], rtol=1e-8, atol=1e-12)
+
+    output = tmp_path / "result.parquet"
+    assert cli.main(["analyze", str(path), "--mapping", str(DEFAULT_MAPPING), "-o", str(output)]) == 0
+    streamed, expected = pd.read_parquet(output), sf.analyze(whole, sf.Subject.percentile("50M"))
+    forces = [c for c in expected.columns if c.endswith("_N")]
+    assert list(streamed.columns) == list(expected.columns) and len(streamed) == len(expected)
+    assert np.abs(streamed[forces] - expected[forces]).to_numpy().max() < 1e-5
+    capsys.readouterr()
+
+    lines = path.read_text().splitlines()
+    names = lines[next(i for i, line in enumerate(lines) if line.startswith("time"))].split("\t")
+    fields = lines[1700].split("\t")
+    fields[names.index("right_shoulder_couple_rx")] = "400"
+    lines[1700] = "\t".join(fields)
+    (tmp_path / "bad.mot").write_text("\n".join(lines) + "\n")
+    bad = ["analyze", str(tmp_path / "bad.mot"), "--mapping", str(DEFAULT_MAPPING), "-o", str(tmp_path / "b.parquet")]
+    assert cli.main(bad) == 2
+    assert "bad.mot, line 1701, field shoulder_elevation_deg: " in capsys.readouterr().err
+
+
 # --------------------------------------------------------------------------------------------------- batch
 
 
@@ -492,7 +546,7 @@ def test_dask_workers_that_do_not_see_a_long_tasks_files_get_it_whole_or_it_fail
     out_fd = os.open(tmp_path / "out", os.O_RDONLY | os.O_DIRECTORY)
     try:
         for spec, output, unseen in (
-            (batch.TaskSpec("task", pathlib.Path(f"/proc/self/fd/{task_fd}")), tmp_path / "a", "the task file"),
+            (batch.TaskSpec("task", pathlib.Path(f"/proc/self/fd/{task_fd}")), tmp_path / "a", "the file /proc/"),
             (batch.TaskSpec("task", tmp_path / "task.csv"), f"/proc/self/fd/{out_fd}", "the client's output folder"),
         ):
             with pytest.warns(BatchWarning) as warned:
@@ -510,7 +564,7 @@ def test_dask_workers_that_do_not_see_a_long_tasks_files_get_it_whole_or_it_fail
         (error,) = result.index.error
         assert result.error_types == {("task", "50M"): BatchError}
         assert error.startswith(f"{spec.source}: 1,200 frames, more than the 1,000 a Dask worker is sent whole")
-        assert "does not see the task file" in error or "sees another file" in error
+        assert "does not see the file /proc/self/fd/" in error or "sees another file at /proc/self/fd/" in error
         assert "put the task file and the output folder on a filesystem every worker sees at the same path" in error
     finally:
         os.close(task_fd)
@@ -518,9 +572,9 @@ def test_dask_workers_that_do_not_see_a_long_tasks_files_get_it_whole_or_it_fail
 
 
 def test_a_worker_sees_the_clients_files_by_their_size_ends_and_a_marker(tmp_path):
-    """``SharedFiles.missing``: '' for the file and folder the client saw; the task file missing, changed at its
-    end or longer, and the output folder without the client's marker, each named. The fingerprint is the sha256
-    of the file (a short one) or of its first and last MiB."""
+    """``SharedFiles.missing``: '' for the files and the folder the client saw; the task file missing, unreadable,
+    changed at its end or longer, the mapping file changed, and the output folder without the client's marker,
+    each named. The fingerprint is the sha256 of the file (a short one) or of its first and last MiB."""
     import hashlib
 
     from shoulder_fmu.batch import TaskSpec, worker
@@ -534,19 +588,24 @@ def test_a_worker_sees_the_clients_files_by_their_size_ends_and_a_marker(tmp_pat
     assert worker.file_fingerprint(long) == (3 << 20, hashlib.sha256(data[: 1 << 20] + data[-(1 << 20) :]).hexdigest())
 
     (tmp_path / ".marker").write_text("token")
-    seen = worker.SharedFiles(str(long), *worker.file_fingerprint(long), str(tmp_path), ".marker", "token")
+    files = tuple((str(f), *worker.file_fingerprint(f)) for f in (long, short))  # a task file, a mapping file
+    seen = worker.SharedFiles(files, str(tmp_path), ".marker", "token")
     assert seen.missing() == ""
     long.write_bytes(data[:-1] + b"x" if data[-1:] != b"x" else data[:-1] + b"y")
     assert seen.missing() == f"sees another file at {long} (3,145,728 bytes; the client's: 3,145,728 bytes)"
     long.write_bytes(data + b"more")
     assert seen.missing() == f"sees another file at {long} (3,145,732 bytes; the client's: 3,145,728 bytes)"
     long.unlink()
-    assert seen.missing() == f"does not see the task file {long} (no file there)"
+    assert seen.missing() == f"does not see the file {long} (no file there)"
     long.write_bytes(data)
     long.chmod(0)
     if not os.access(long, os.R_OK):  # (root reads it anyway)
-        assert seen.missing() == f"cannot read the task file {long} (Permission denied)"
+        assert seen.missing() == f"cannot read the file {long} (Permission denied)"
     long.chmod(0o644)
+    short.write_text("time_s\n")
+    assert seen.missing() == f"sees another file at {short} (7 bytes; the client's: 35 bytes)"
+    short.write_bytes(b"time_s,shoulder_elevation_deg\n0,10\n")
+    assert seen.missing() == ""
     (tmp_path / ".marker").write_text("another client's token")
     assert seen.missing() == f"does not see the client's output folder {tmp_path}"
     with pytest.raises(BatchError, match=r"the Dask worker \S+:\d+ does not see the client's output folder"):

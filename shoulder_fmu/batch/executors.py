@@ -96,7 +96,7 @@ class LocalExecutor:
         self._pool = concurrent.futures.ProcessPoolExecutor(self.workers, mp_context=context)
         self._folder = tempfile.mkdtemp(prefix="shoulder_fmu_batch_")
 
-    def shared_files(self, path: pathlib.Path, output: pathlib.Path | None) -> tuple[SharedFiles | None, str]:
+    def shared_files(self, paths: list[pathlib.Path], output: pathlib.Path | None) -> tuple[SharedFiles | None, str]:
         """The workers run on this machine: they see its files."""
         return None, ""
 
@@ -140,10 +140,11 @@ class DaskExecutor:
     def warm(self):
         pass
 
-    def shared_files(self, path: pathlib.Path, output: pathlib.Path | None) -> tuple[SharedFiles | None, str]:
-        """Whether every worker sees the task file ``path`` and the ``output`` folder (None: results not written)
-        as this client does, at the same absolute paths: (what a worker checks again before it reads, '') when
-        they do, else (None, which worker does not and why). Connects to the cluster if not yet done."""
+    def shared_files(self, paths: list[pathlib.Path], output: pathlib.Path | None) -> tuple[SharedFiles | None, str]:
+        """Whether every worker sees the files ``paths`` (a task file, its mapping file) and the ``output`` folder
+        (None: results not written) as this client does, at the same absolute paths: (what a worker checks again
+        before it reads, '') when they do, else (None, which worker does not and why). Connects to the cluster if
+        not yet done."""
         self.start()
         folder = os.path.abspath(output) if output is not None else ""
         if folder and self._marker is None:
@@ -152,7 +153,7 @@ class DaskExecutor:
             self._marker.parent.mkdir(parents=True, exist_ok=True)
             self._marker.write_text(self._token)
         marker = (self._marker.name, self._token) if folder else ("", "")
-        files = SharedFiles(os.path.abspath(path), *file_fingerprint(path), folder, *marker)
+        files = SharedFiles(tuple((os.path.abspath(p), *file_fingerprint(p)) for p in paths), folder, *marker)
         unseen = sorted((worker, why) for worker, why in self.client.run(files.missing).items() if why)
         if not unseen:
             return files, ""

@@ -50,7 +50,7 @@ class PreparedTask:
 def prepare_tasks(
     spec: TaskSpec,
     options: Options,
-    shared_files: Callable[[pathlib.Path], tuple[SharedFiles | None, str]] | None = None,
+    shared_files: Callable[[list[pathlib.Path]], tuple[SharedFiles | None, str]] | None = None,
 ) -> list[PreparedTask]:
     """Read and validate one task on the client; a bad task becomes an error line, not an exception. A task file
     read in parts that is longer than a part is, when ``shared_files`` (the executor's) says the workers see it,
@@ -82,7 +82,7 @@ def prepare_tasks(
             prepared.subject = read.subject
             parts = validate_chunks(read, spec.source, read.header_lines, spec.ignore_extra_columns)
             if shared_files is not None and read.in_parts and read.frames > PART_ROWS:
-                prepared.shared, unseen = shared_files(spec.path)
+                prepared.shared, unseen = shared_files([spec.path] + ([spec.mapping] if spec.mapping else []))
                 if not unseen:
                     return [_check_streamed(prepared, parts)]
                 prepared.error = _whole_or_why_not(spec, read.frames, unseen)

@@ -105,7 +105,7 @@ def run_batch(
 
     def work():  # (prepared task, [SubjectRun] still to run), one task after the other
         for spec in tasks:
-            prepared = prepare_tasks(spec, options, lambda path: executor.shared_files(path, output))
+            prepared = prepare_tasks(spec, options, lambda paths: executor.shared_files(paths, output))
             bar.total += (len(prepared) - 1) * (len(subjects) if subjects else 1)  # a file of several tasks
             for p in prepared:
                 todo = _plan(p, list(subjects) if subjects else [_own_subject(p)], rows, output, bar)

@@ -57,27 +57,26 @@ def file_fingerprint(path: str | pathlib.Path) -> tuple[int, str]:
 @dataclasses.dataclass(frozen=True)
 class SharedFiles:
     """What a Dask worker must see as the client does to read a long task file itself and write its results
-    (docs/batch.md): the task file at the absolute ``path``, whose ``size`` and ``digest`` (``file_fingerprint``)
-    the client saw, and, when results are written, the ``output`` folder (absolute), in which the client put a
-    file named ``marker`` that holds ``token``."""
+    (docs/batch.md): the ``files`` it reads, (absolute path, size, digest) as the client saw them
+    (``file_fingerprint``; the task file, then its joint mapping file if any) and, when results are written, the
+    ``output`` folder (absolute), in which the client put a file named ``marker`` that holds ``token``."""
 
-    path: str
-    size: int
-    digest: str
+    files: tuple[tuple[str, int, str], ...]
     output: str = ""
     marker: str = ""
     token: str = ""
 
     def missing(self) -> str:
         """Why this process does not see the client's files: '' when it does, else what it sees instead."""
-        if not os.path.isfile(self.path):  # not opened: a pipe there would block
-            return f"does not see the task file {self.path} (no file there)"
-        try:
-            size, digest = file_fingerprint(self.path)
-        except OSError as exc:
-            return f"cannot read the task file {self.path} ({exc.strerror or exc})"
-        if (size, digest) != (self.size, self.digest):
-            return f"sees another file at {self.path} ({size:,} bytes; the client's: {self.size:,} bytes)"
+        for path, size, digest in self.files:
+            if not os.path.isfile(path):  # not opened: a pipe there would block
+                return f"does not see the file {path} (no file there)"
+            try:
+                seen = file_fingerprint(path)
+            except OSError as exc:
+                return f"cannot read the file {path} ({exc.strerror or exc})"
+            if seen != (size, digest):
+                return f"sees another file at {path} ({seen[0]:,} bytes; the client's: {size:,} bytes)"
         if self.output:
             try:
                 token = (pathlib.Path(self.output) / self.marker).read_text()
@@ -154,13 +153,13 @@ def run_streamed(
     hidden name in ``output``, renamed when complete), so that memory holds a part whatever the task's length.
     Outcomes as ``run_chunk``'s; 'parquet' gives ``written`` (the file, relative to ``output``) instead of bytes,
     'table' the table. ``shared`` (a Dask worker): the files as the client saw them, checked first (BatchError
-    when this worker does not see them); the task is read at ``shared.path``, the results written in
-    ``shared.output``."""
+    when this worker does not see them); the task (and its mapping) is read at their absolute paths, the results
+    written in ``shared.output``."""
     from shoulder_fmu.analysis import analyze_chunks
     from shoulder_fmu.formats import open_task
 
     outcomes, process = [], f"{socket.gethostname()}:{os.getpid()}"
-    path = spec.path
+    task_file, mapping = spec.path, spec.mapping
     if shared is not None:
         unseen = shared.missing()
         if unseen:  # raised: Dask tries the chunk again, perhaps on another worker
@@ -168,17 +167,19 @@ def run_streamed(
                 f"the Dask worker {process} {unseen}: it reads a long task itself, from a filesystem every "
                 "worker sees at the same path"
             )
-        path, output = pathlib.Path(shared.path), pathlib.Path(shared.output) if shared.output else output
+        files = [pathlib.Path(file) for file, _, _ in shared.files]  # the task's, then its mapping's
+        task_file, mapping = files[0], files[1] if mapping else None
+        output = pathlib.Path(shared.output) if shared.output else output
     for i, run in enumerate(runs):
         start = time.perf_counter()
         outcome = {"subject": run.id, "status": "ok", "error": "", "summary": None, "process": process}
         writer = summary = None
         try:
             read = open_task(
-                path,
+                task_file,
                 spec.format,
                 spec.side,
-                spec.mapping,
+                mapping,
                 ignore_extra_columns=spec.ignore_extra_columns,
                 subject_prefix=spec.subject_prefix,
             )

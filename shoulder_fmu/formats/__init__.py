@@ -138,18 +138,18 @@ def open_task(
     subject_prefix: str | None = None,
 ) -> TaskParts:
     """``read_task_any`` a part at a time, so that a long recording is never in memory whole: task tables (CSV,
-    Parquet) and OpenSim files without a joint mapping are read in parts (validated as they are used,
-    ``ignore_extra_columns`` there), the other formats whole and then given in parts."""
+    Parquet) and OpenSim files are read in parts (validated as they are used, ``ignore_extra_columns`` there),
+    the other formats whole and then given in parts."""
     fmt = format or detect_format(path)
     if fmt == "task":
         from shoulder_fmu.task import read_task_parts
 
         parts, frames, header_line = read_task_parts(path)
         return TaskParts(parts, frames, header_line)
-    if fmt == "opensim" and mapping is None:
+    if fmt == "opensim":
         from shoulder_fmu.formats.opensim import open_mot_task
 
-        return open_mot_task(path, side)
+        return open_mot_task(path, side, load_mapping(mapping) if mapping else None)
     return TaskParts.of(
         read_task_any(
             path, fmt, side, mapping, ignore_extra_columns=ignore_extra_columns, subject_prefix=subject_prefix

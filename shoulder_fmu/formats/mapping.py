@@ -12,9 +12,9 @@ import numpy as np
 import pandas as pd
 
 from shoulder_fmu.errors import InputError
-from shoulder_fmu.formats.common import TaskFile, task_from_rows
+from shoulder_fmu.formats.common import TaskFile, task_columns
 from shoulder_fmu.formats.markers import MARKER_NAMES, MEASUREMENTS
-from shoulder_fmu.task import INPUT_COLUMNS, TIME_COLUMN
+from shoulder_fmu.task import INPUT_COLUMNS, TIME_COLUMN, validate_task
 
 DEFAULT_MAPPING = pathlib.Path(__file__).with_name("default_mapping.toml")
 POSTURE_COLUMNS = [c for c in INPUT_COLUMNS if c.endswith("_deg")]
@@ -46,6 +46,13 @@ class Mapping:
     def apply(self, table: pd.DataFrame, source: str, side: str | None = None) -> TaskFile:
         """Task from a table of joint angles in degrees (columns named as the sources; ``time_s``; task load
         columns such as ``hand_force_z_N`` pass through)."""
+        task = self.task_columns(table, source, side)
+        if task.empty:
+            raise InputError("no frames found: expected at least one posture", source=source)
+        return TaskFile(validate_task(task, source=source), notes=[self.note])
+
+    def task_columns(self, table: pd.DataFrame, source: str, side: str | None = None) -> pd.DataFrame:
+        """``apply``'s task table, not validated yet (a part of a long table at a time: ``task.validate_chunks``)."""
         side = side or "right"
         missing = sorted(self.sources(side) - set(table.columns))
         if missing:
@@ -60,9 +67,11 @@ class Mapping:
         for column in INPUT_COLUMNS:
             if column not in rows and column in table:
                 rows[column] = table[column]
-        return TaskFile(
-            task_from_rows(rows.to_dict("records"), source, side), notes=[f"joint angles mapped with {self.source}"]
-        )
+        return task_columns(rows, side)
+
+    @property
+    def note(self) -> str:
+        return f"joint angles mapped with {self.source}"
 
 
 def world_axes(up: np.ndarray, forward: np.ndarray) -> np.ndarray | None:

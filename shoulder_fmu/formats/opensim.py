@@ -160,9 +160,12 @@ def read_mot_task(path: str | pathlib.Path, side: str | None = None, mapping=Non
     return TaskFile(task_from_rows(rows, str(path), side), notes=notes)
 
 
-def open_mot_task(path: str | pathlib.Path, side: str | None = None) -> TaskParts:
-    """``read_mot_task`` (without a joint mapping) a part at a time (docs/streaming.md)."""
+def open_mot_task(path: str | pathlib.Path, side: str | None = None, mapping=None) -> TaskParts:
+    """``read_mot_task`` a part at a time (docs/streaming.md)."""
     header, names_line, parts, frames = read_storage_parts(path)
+    if mapping is not None:
+        tasks = (mapping.task_columns(part, str(path), side) for part in parts)
+        return TaskParts(tasks, frames, names_line, notes=[mapping.note])
     tasks = (task_columns(_task_inputs(part, header, str(path)), side) for part in parts)
     return TaskParts(tasks, frames, names_line)
 
