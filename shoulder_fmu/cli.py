@@ -319,29 +319,6 @@ def cmd_example(args) -> int:
     return EXIT_OK
 
 
-def _read_results(path: pathlib.Path, columns: list[str]) -> pd.DataFrame | None:
-    """The ``columns`` (those it has) of the table in ``path`` if it is a result table (it has the shoulder
-    moment columns), else None. Reading only what is used keeps a long result's report in memory."""
-    suffix = path.suffix.lower()
-    if suffix not in (".csv", ".parquet") or not path.is_file() or path.stat().st_size == 0:
-        return None
-    try:
-        if suffix == ".parquet":
-            import pyarrow.parquet as pq
-
-            names = pq.read_schema(path).names
-        else:
-            names = list(pd.read_csv(path, nrows=0).columns)
-        if "shoulder_moment_x_Nm" not in names:
-            return None
-        wanted = [c for c in names if c in set(columns)]
-        return pd.read_parquet(path, columns=wanted) if suffix == ".parquet" else pd.read_csv(path, usecols=wanted)
-    except (UnicodeDecodeError, pd.errors.ParserError, ValueError, OSError) as exc:
-        raise InputError(
-            f"cannot be read as a table ({exc.__class__.__name__}: {str(exc).splitlines()[0]})", source=str(path)
-        ) from None
-
-
 def _size(text: str) -> tuple[int, int]:
     try:
         width, height = (int(v) for v in text.lower().split("x"))
@@ -351,8 +328,11 @@ def _size(text: str) -> tuple[int, int]:
 
 
 def cmd_report(args) -> int:
+    import dataclasses
+    import tempfile
+
     from shoulder_fmu.analysis import analyze_chunks
-    from shoulder_fmu.formats.common import TaskParts
+    from shoulder_fmu.formats.common import TaskFile, TaskParts
     from shoulder_fmu.render import OffscreenUnavailable, write_png
     from shoulder_fmu.report import (
         PICTURE_SIZE,
@@ -363,36 +343,38 @@ def cmd_report(args) -> int:
         picture_caption,
         render_frame,
     )
-    from shoulder_fmu.report.summary import check_frame, check_result, critical_frame, task_axis
+    from shoulder_fmu.report.result import open_result, summarise, whole_task
+    from shoulder_fmu.report.summary import task_axis
     from shoulder_fmu.task import task_side
+    from shoulder_fmu.writers import TableWriter
 
-    result = _read_results(args.input, RESULT_COLUMNS)
+    result = open_result(args.input, RESULT_COLUMNS)
     if result is not None and args.task is None:
         raise InputError(
             "a result table has no posture to draw: give its task with --task TASK", source=str(args.input)
         )
     task_path = args.task if result is not None else args.input
-    read = _read_input(args, task_path)
+    read = _read_input(args, task_path, parts=True)
     subject = _subject_for(args, read, task_path)
-    options = _options(args, task_side(read.task))
-    if result is None:  # the report's columns only, a part at a time
-        parts = analyze_chunks(TaskParts.of(read), subject, options, source=str(args.input))
-        result = pd.concat([part[RESULT_COLUMNS] for part in parts], ignore_index=True)
+    task = whole_task(read, str(task_path))
+    options = _options(args, task_side(task))
     output = args.output or pathlib.Path("renders") / f"{args.input.stem}.pdf"
     views = [v.strip() for v in args.views.split(",") if v.strip()]
     thresholds = Thresholds(args.peak_caution, args.peak_high, args.median_caution, args.median_high)
+    scratch = tempfile.TemporaryDirectory(prefix="shoulder-fmu-report-")
     try:
+        if result is None:  # analysed a part at a time, the report's columns kept in a file read in parts
+            with TableWriter(pathlib.Path(scratch.name) / "result.parquet") as table:
+                for part in analyze_chunks(TaskParts.of(TaskFile(task)), subject, options, source=str(args.input)):
+                    table.write(part[RESULT_COLUMNS])
+            result = dataclasses.replace(open_result(table.path, RESULT_COLUMNS), source=str(args.input))
         if output.suffix.lower() == ".png":
-            check_result(result, str(args.input))
-            frame, rule = critical_frame(result, args.critical)
-            if args.frame is not None:
-                frame, rule = check_frame(args.frame, len(result)), None
-            caption = picture_caption(result, task_axis(read.task), frame, rule)
+            axis = task_axis(task)
+            stats = summarise(result, task["time_s"].to_numpy(), axis, args.critical, args.frame)
+            caption = picture_caption(stats, axis, args.frame is not None)
             write_png(
                 output,
-                render_frame(
-                    read.task, result, subject, options, frame, views, _size(args.size or "800x600"), caption=caption
-                ),
+                render_frame(task, stats, subject, options, views, _size(args.size or "800x600"), caption=caption),
             )
             print(f"wrote {output} ({caption})")
             return EXIT_OK
@@ -406,7 +388,7 @@ def cmd_report(args) -> int:
         png = output.with_suffix(".png") if args.png else None
         picture = _size(args.size) if args.size else PICTURE_SIZE
         build_report(
-            read.task,
+            task,
             result,
             subject,
             options,
@@ -423,7 +405,9 @@ def cmd_report(args) -> int:
     except OffscreenUnavailable as exc:
         print(f"shoulder-fmu: error: {exc}", file=sys.stderr)
         return EXIT_FAILURE
-    print(f"wrote {output}" + (f" and {png}" if png else "") + f" ({len(result)} frames, {subject.label})")
+    finally:
+        scratch.cleanup()
+    print(f"wrote {output}" + (f" and {png}" if png else "") + f" ({len(task)} frames, {subject.label})")
     return EXIT_OK
 
 

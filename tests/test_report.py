@@ -17,6 +17,7 @@ from shoulder_fmu.cli import main
 from shoulder_fmu.errors import InputError
 from shoulder_fmu.render import bones
 from shoulder_fmu.report import summary
+from shoulder_fmu.report.result import summarise
 
 SUBJECT = sf.Subject.percentile("50F")
 OPTIONS = sf.Options()
@@ -44,6 +45,11 @@ def with_activations(result, values: dict[str, list[float]]):
     for m in nat.MUSCLES:
         out[f"activation_{m}"] = values.get(m, [0.02] * len(out))
     return out
+
+
+def stats_of(task, result, **kwargs):
+    """The report's numbers of a result table in memory (one part)."""
+    return summarise(report.ResultParts.of_table(result), task.time_s.to_numpy(), summary.task_axis(task), **kwargs)
 
 
 def pdf_text(path) -> str:
@@ -229,20 +235,22 @@ def test_joint_forces_and_stability_are_reported(tmp_path, job):
     assert "No GH contact force" not in text and "No SC/AC forces" not in text
     from shoulder_fmu.report import charts
 
-    axis = summary.task_axis(task)
-    assert charts.glenohumeral(given, axis)[:8] == b"\x89PNG\r\n\x1a\n"
-    assert charts.girdle_forces(given, axis)[:8] == b"\x89PNG\r\n\x1a\n"
-    assert charts.glenohumeral(given.drop(columns="gh_force_N"), axis) is None
+    axis, stats = summary.task_axis(task), stats_of(task, given)
+    assert charts.glenohumeral(stats, axis)[:8] == b"\x89PNG\r\n\x1a\n"
+    assert charts.girdle_forces(stats, axis)[:8] == b"\x89PNG\r\n\x1a\n"
+    assert charts.glenohumeral(stats_of(task, given.drop(columns="gh_force_N")), axis) is None
 
 
 def test_flags_move_with_the_thresholds(job):
     task, result = job
     activations = with_activations(result, {"middle_deltoid": [0.10, 0.40, 0.83, 0.60]})
     short = summary.exposure(task)
-    default = summary.muscle_table(activations, report.Thresholds(), short).set_index("element")
+    default = summary.muscle_table(stats_of(task, activations), report.Thresholds(), short).set_index("element")
     assert default.loc["middle deltoid", "flag"] == "high"
     strict = summary.muscle_table(
-        activations, report.Thresholds(peak_caution=85, peak_high=90, median_caution=50, median_high=60), short
+        stats_of(task, activations),
+        report.Thresholds(peak_caution=85, peak_high=90, median_caution=50, median_high=60),
+        short,
     ).set_index("element")
     assert strict.loc["middle deltoid", "flag"] == ""
 
@@ -251,26 +259,29 @@ def test_time_levels_are_those_of_the_time_distribution():
     """A load held 9 s at 20 % then 1 s at 80 % (frames 1 s apart): half the time is at or below 20 %, and 90 %
     of the time too; a level below which 95 % of the time lies is 80 %."""
     values = np.array([[20.0]] * 10 + [[80.0]])
-    weights = summary._time_weights(np.arange(11.0))
-    assert summary.time_level(values, weights, 0.5)[0] == 20.0
-    assert summary.time_level(values, weights, 0.9)[0] == 20.0
-    assert summary.time_level(values, weights, 0.96)[0] == 80.0
+    levels = summary.TimeLevels(1, (0.5, 0.9, 0.96))
+    while not levels.done:
+        levels.add(values, summary.time_weights(np.arange(11.0)))
+        levels.next_pass()
+    assert levels.values().tolist() == [[20.0, 20.0, 80.0]]
 
 
 def test_critical_frame_follows_the_stated_rule(job):
-    _, result = job
+    task, result = job
     given = with_activations(result, {"middle_deltoid": [0.1, 0.2, 0.9, 0.3]})
     given["gh_force_N"] = [300.0, 700.0, 500.0, 400.0]
     given["gh_stability_margin"] = [0.5, 0.6, 0.7, 0.1]
     moment = np.linalg.norm(given[summary.MOMENT_COLUMNS].to_numpy(), axis=1)
-    assert summary.critical_frame(given) == (1, "gh")
-    assert summary.critical_frame(given, "activation") == (2, "activation")
-    assert summary.critical_frame(given, "margin") == (3, "margin")
-    assert summary.critical_frame(given, "moment") == (int(np.argmax(moment)), "moment")
+    extremes = stats_of(task, given).extremes
+    assert summary.critical_frame(extremes) == (1, "gh")
+    assert summary.critical_frame(extremes, "activation") == (2, "activation")
+    assert summary.critical_frame(extremes, "margin") == (3, "margin")
+    assert summary.critical_frame(extremes, "moment") == (int(np.argmax(moment)), "moment")
     # without the rule's columns: the largest shoulder moment, and the report says so
-    assert summary.critical_frame(given.drop(columns="gh_force_N"), "gh") == (int(np.argmax(moment)), "moment")
+    without_gh = stats_of(task, given.drop(columns="gh_force_N")).extremes
+    assert summary.critical_frame(without_gh, "gh") == (int(np.argmax(moment)), "moment")
     with pytest.raises(InputError, match="expected one of gh, moment, activation, margin"):
-        summary.critical_frame(given, "elbow")
+        summary.critical_frame(extremes, "elbow")
 
 
 def test_the_axis_is_what_varies_over_the_frames():
@@ -310,7 +321,7 @@ def test_the_report_speaks_the_users_language(tmp_path, job):
 def test_real_muscle_forces_appear_in_the_report(tmp_path, job):
     task, result = job
     text = pdf_text(build(tmp_path, task, result))
-    table = summary.muscle_table(result, report.Thresholds(), summary.exposure(task))
+    table = summary.muscle_table(stats_of(task, result), report.Thresholds(), summary.exposure(task))
     top = table.iloc[int(np.argmax(table["peak_pct"]))]
     assert f"{top.element}, {top.peak_pct:.1f} % of capacity" in text
     assert f"{result['gh_force_N'].max():.0f} N" in text

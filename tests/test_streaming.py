@@ -637,19 +637,22 @@ def test_the_report_of_a_long_streamed_result_reads_its_columns_and_one_frames_g
     (20 kB each); its PDF says what the report of the whole result table (every column, in memory) says."""
     import subprocess
 
+    import pyarrow.parquet as pq
+
     from shoulder_fmu import cli, report
     from shoulder_fmu import task as task_module
     from shoulder_fmu.model import ShoulderModel
+    from shoulder_fmu.report import summary
 
-    monkeypatch.setattr(task_module, "PART_ROWS", 500)
+    monkeypatch.setattr(task_module, "PART_ROWS", 500)  # the result written and read in parts of 500 rows
     task = write_task_csv(fast_task(3000), tmp_path / "task.csv")
     assert cli.main(["analyze", str(tmp_path / "task.csv"), "-o", str(tmp_path / "result.parquet")]) == 0
     read_columns, geometry_frames = [], []
-    read_parquet, run_geometry = pd.read_parquet, ShoulderModel.run_geometry
+    iter_batches, run_geometry = pq.ParquetFile.iter_batches, ShoulderModel.run_geometry
     monkeypatch.setattr(
-        pd,
-        "read_parquet",
-        lambda path, columns=None, **kw: read_columns.append(columns) or read_parquet(path, columns=columns, **kw),
+        pq.ParquetFile,
+        "iter_batches",
+        lambda self, columns=None, **kw: read_columns.append(columns) or iter_batches(self, columns=columns, **kw),
     )
     monkeypatch.setattr(
         ShoulderModel, "run_geometry", lambda self, x: geometry_frames.append(len(x)) or run_geometry(self, x)
@@ -669,9 +672,11 @@ def test_the_report_of_a_long_streamed_result_reads_its_columns_and_one_frames_g
         )
         == 0
     )
-    assert len(read_columns) == 1 and sorted(read_columns[0]) == sorted(report.RESULT_COLUMNS)
+    # a pass for the checks and extremes, one for the charts and the pictured row, two more of the activations for
+    # the time levels: never a column it does not use
+    assert [sorted(c) for c in read_columns[:2]] == [sorted(report.RESULT_COLUMNS)] * 2
+    assert [sorted(c) for c in read_columns[2:]] == [sorted(["time_s", *summary.ACTIVATION_COLUMNS])] * 2
     assert geometry_frames == [2]
-    monkeypatch.setattr(pd, "read_parquet", read_parquet)
     whole = pd.read_parquet(tmp_path / "result.parquet")
     report.build_report(
         task,

@@ -19,6 +19,7 @@ import pandas as pd
 from shoulder_fmu import _native as nat
 from shoulder_fmu.errors import InputError
 from shoulder_fmu.report import charts, summary
+from shoulder_fmu.report.result import ResultParts, ResultStats, summarise
 from shoulder_fmu.report.summary import Thresholds
 from shoulder_fmu.run_summary import MARGIN_TOLERANCE
 
@@ -26,6 +27,7 @@ __all__ = [
     "PICTURE_SIZE",
     "RESULT_COLUMNS",
     "ReportInfo",
+    "ResultParts",
     "Thresholds",
     "build_report",
     "picture_caption",
@@ -108,15 +110,13 @@ def _header(info: ReportInfo, subject, options, task: pd.DataFrame, exposure: su
 
 def _findings(
     task: pd.DataFrame,
-    result: pd.DataFrame,
+    stats: ResultStats,
     exposure: summary.Exposure,
-    frame: int,
-    rule: str,
     muscles: pd.DataFrame | None,
     thresholds: Thresholds,
 ) -> list[str]:
     axis = exposure.axis
-    moment = np.linalg.norm(result[summary.MOMENT_COLUMNS].to_numpy(dtype=float), axis=1)
+    frame, rule = stats.critical
     posture = task.iloc[frame]
     load = np.linalg.norm(task[summary.HAND_FORCE_COLUMNS].to_numpy(dtype=float), axis=1)
     others = ", ".join(f"--critical {r}" for r in summary.CRITICAL_RULES if r != rule)
@@ -129,26 +129,24 @@ def _findings(
         if round(load.min()) == round(load.max())
         else f"Hand load {load.min():.0f}–{load.max():.0f} N over the task.",
     ]
-    k = int(np.argmax(moment))
-    lines.append(f"Largest external shoulder moment: {moment[k]:.1f} N·m at {axis.at(k)}.")
-    if "gh_force_N" in result.columns:
-        g = int(np.argmax(result["gh_force_N"].to_numpy()))
-        lines.append(f"Peak GH contact force: {result['gh_force_N'].iloc[g]:.0f} N at {axis.at(g)}.")
-    if "gh_stability_margin" in result.columns:
-        margin = result["gh_stability_margin"].to_numpy()
-        m = int(np.argmin(margin))
+    moment = stats.extremes["moment"]
+    lines.append(f"Largest external shoulder moment: {moment.value:.1f} N·m at {axis.at(moment.frame)}.")
+    if "gh" in stats.extremes:
+        gh = stats.extremes["gh"]
+        lines.append(f"Peak GH contact force: {gh.value:.0f} N at {axis.at(gh.frame)}.")
+    if "margin" in stats.extremes:
+        margin = stats.extremes["margin"]
         where = (
             "inside the stability cone"
-            if margin[m] >= -MARGIN_TOLERANCE
+            if margin.value >= -MARGIN_TOLERANCE
             else "OUTSIDE the stability cone (dislocation risk)"
         )
-        lines.append(f"Smallest GH stability margin: {margin[m]:.2f} at {axis.at(m)}, {where}.")
-    if "capacity_exceeded" in result.columns:
-        beyond = np.flatnonzero(result["capacity_exceeded"].to_numpy() > 0.5)
+        lines.append(f"Smallest GH stability margin: {margin.value:.2f} at {axis.at(margin.frame)}, {where}.")
+    if stats.beyond_capacity is not None:
+        count, first = stats.beyond_capacity
         lines.append(
-            f"Frames beyond the worker's capacity: {len(beyond)} of {len(result)}, the first at "
-            f"{axis.at(int(beyond[0]))}."
-            if len(beyond)
+            f"Frames beyond the worker's capacity: {count} of {stats.rows}, the first at {axis.at(first)}."
+            if count
             else "Every frame is within the worker's muscle capacity."
         )
     if muscles is None:
@@ -201,16 +199,17 @@ NOTES = [
 ]
 
 
-def picture_caption(result: pd.DataFrame, axis: summary.TaskAxis, frame: int, rule: str | None) -> str:
-    """'Critical frame (the peak GH contact force): t = 1.40 s (frame 70), GH force 1186 N', or 'Frame 3: ...'
-    for a frame chosen by index (``rule`` None)."""
+def picture_caption(stats: ResultStats, axis: summary.TaskAxis, chosen: bool) -> str:
+    """'Critical frame (the peak GH contact force): t = 1.40 s (frame 70), GH force 1186 N' of the frame pictured,
+    or 'Frame 3: ...' for a frame ``chosen`` by index."""
+    frame, rule = stats.shown, stats.critical[1]
     text = (
-        f"Critical frame ({summary.CRITICAL_RULES[rule]}): {axis.where(frame)}"
-        if rule
-        else f"Frame {frame}" + ("" if axis.kind == "frame" else f": {axis.at(frame)}")
+        f"Frame {frame}" + ("" if axis.kind == "frame" else f": {axis.at(frame)}")
+        if chosen
+        else f"Critical frame ({summary.CRITICAL_RULES[rule]}): {axis.where(frame)}"
     )
-    if "gh_force_N" in result.columns:
-        text += f", GH force {result['gh_force_N'].iloc[frame]:.0f} N"
+    if "gh_force_N" in stats.columns:
+        text += f", GH force {stats.shown_row['gh_force_N']:.0f} N"
     return text
 
 
@@ -222,28 +221,38 @@ def _trimmed(picture: np.ndarray, margin: int = 8) -> np.ndarray:
 
 def render_frame(
     task,
-    result,
+    stats: ResultStats,
     subject,
     options,
-    frame: int,
     views=DEFAULT_VIEWS,
     size=PICTURE_SIZE,
     bones_dir=None,
     caption: str | None = None,
 ) -> np.ndarray:
-    """The picture of one frame (views with legend, ``caption`` above) as an RGB array."""
+    """The picture of the frame ``stats.shown`` (views with legend, ``caption`` above) as an RGB array: its
+    geometry from the task, its activations and GH force from its result row, the GH arrow at the task's scale."""
     from shoulder_fmu import render
-    from shoulder_fmu.render.scene import check_views
+    from shoulder_fmu.render import GH_FORCE_COLUMNS
+    from shoulder_fmu.render.scene import GH_ARROW_MAX_M, arrow_scale, check_views
 
     views = check_views(views)
-    states = render.frame_states(task, subject, options, result, frames=[frame])
+    states = render.frame_states(task, subject, options, frames=[stats.shown])
+    state, row = states[0], stats.shown_row
+    if set(summary.ACTIVATION_COLUMNS) <= stats.columns:
+        state = dataclasses.replace(state, activation=row[summary.ACTIVATION_COLUMNS].to_numpy(dtype=float))
+    if set(GH_FORCE_COLUMNS) <= stats.columns:
+        state = dataclasses.replace(
+            state,
+            gh_force=row[GH_FORCE_COLUMNS].to_numpy(dtype=float),
+            gh_arrow_m_per_N=arrow_scale(stats.largest_gh_force_N, GH_ARROW_MAX_M),
+        )
     with render.Renderer(states.fit_frame, bones_dir) as renderer:
-        return renderer.figure(states[0], views, size, caption=caption).image
+        return renderer.figure(state, views, size, caption=caption).image
 
 
 def build_report(
     task: pd.DataFrame,
-    result: pd.DataFrame,
+    result: pd.DataFrame | ResultParts,
     subject,
     options,
     path,
@@ -257,9 +266,10 @@ def build_report(
     critical: str = "gh",
     source: str = "results",
 ) -> pathlib.Path:
-    """Write the PDF report of ``result`` (a result table of ``task``, same frames) to ``path``; with ``png_path``
-    also the picture as PNG. The picture shows ``frame`` (index), by default the critical frame by the rule
-    ``critical`` (a key of ``summary.CRITICAL_RULES``). Returns the PDF path."""
+    """Write the PDF report of ``result`` (a result table of ``task``, same frames; a long one as ResultParts,
+    read a part at a time) to ``path``; with ``png_path`` also the picture as PNG. The picture shows ``frame``
+    (index), by default the critical frame by the rule ``critical`` (a key of ``summary.CRITICAL_RULES``).
+    Returns the PDF path."""
     from shoulder_fmu.render import write_png
     from shoulder_fmu.render.scene import check_views
     from shoulder_fmu.report.pdf import png_bytes, write_pdf
@@ -271,20 +281,14 @@ def build_report(
         raise InputError(f"report file {path.name!r}: expected a .pdf name", source=str(path))
     check_views(views)
     task = checked_task(task, "task")  # once: the picture's geometry takes it as it is
-    summary.check_result(result, source)
-    if len(result) != len(task) or not np.allclose(result["time_s"], task["time_s"]):
-        raise InputError(
-            f"{len(result)} result rows for {len(task)} task frames, or different times: expected the "
-            "result of this task",
-            source=source,
-        )
+    if isinstance(result, pd.DataFrame):
+        result = ResultParts.of_table(result, source)
     exposure = summary.exposure(task, info.work_period_h)
     axis = exposure.axis
-    muscles = summary.muscle_table(result, thresholds, exposure) if summary.has_activations(result) else None
-    critical_index, rule = summary.critical_frame(result, critical)
-    shown = critical_index if frame is None else summary.check_frame(frame, len(result))
-    caption = picture_caption(result, axis, shown, rule if frame is None else None)
-    picture = render_frame(task, result, subject, options, shown, views, picture_size, bones_dir, caption)
+    stats = summarise(result, task["time_s"].to_numpy(), axis, critical, frame)
+    muscles = summary.muscle_table(stats, thresholds, exposure) if stats.peak_pct is not None else None
+    caption = picture_caption(stats, axis, frame is not None)
+    picture = render_frame(task, stats, subject, options, views, picture_size, bones_dir, caption)
 
     if muscles is not None:
         muscle_note = (
@@ -306,28 +310,28 @@ def build_report(
     chart_list = [
         (
             f"Most loaded muscles {over}",
-            charts.top_activations(result, axis, thresholds=thresholds),
+            charts.top_activations(stats, axis, thresholds=thresholds),
             "Peak thresholds as dashed lines." if muscles is not None else "No muscle forces in the result table.",
         ),
         (
             "Shoulder moments, static against dynamic",
-            charts.moments(result, axis, "shoulder"),
+            charts.moments(stats, axis),
             "External moment at the GH centre, global axes (+x right, +y forward, +z up), of the hand load, segment "
             "weights and (dynamic) inertia.",
         ),
         (
             "Glenohumeral contact force and stability",
-            charts.glenohumeral(result, axis),
+            charts.glenohumeral(stats, axis),
             "Force of the humerus on the glenoid, and its margin to the stability cone: 1 pure compression, 0 on the "
             "cone, below 0 outside (shaded)."
-            if "gh_force_N" in result.columns
+            if "gh_force_N" in stats.columns
             else "No GH contact force in the result table.",
         ),
         (
             "Girdle joint forces",
-            charts.girdle_forces(result, axis),
+            charts.girdle_forces(stats, axis),
             "SC and AC contact forces, global axes; scapulothoracic contact at the scapula's angles."
-            if "sc_force_x_N" in result.columns
+            if "sc_force_x_N" in stats.columns
             else "No SC/AC forces in the result table.",
         ),
     ]
@@ -342,7 +346,7 @@ def build_report(
         lambda tmp: write_pdf(
             tmp,
             _header(info, subject, options, task, exposure),
-            _findings(task, result, exposure, critical_index, rule, muscles, thresholds),
+            _findings(task, stats, exposure, muscles, thresholds),
             png_bytes(_trimmed(picture)),
             f"{caption}. {legend}",
             muscles,

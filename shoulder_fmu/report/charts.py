@@ -1,13 +1,13 @@
-"""The report's charts (matplotlib, no display): each function takes a result table and the task's axis (what
-varies over its frames: time, the hand load of a sweep, or the frame index) and returns PNG bytes, or None when
-the table lacks the columns it needs. Styled for print: black text, line styles that survive greyscale."""
+"""The report's charts (matplotlib, no display): each function takes a result's numbers (``report.result.summarise``:
+the envelopes of the SERIES it draws and its extremes) and the task's axis (what varies over its frames: time, the
+hand load of a sweep, or the frame index) and returns PNG bytes, or None when the table lacks the columns it needs.
+Styled for print: black text, line styles that survive greyscale."""
 
 from __future__ import annotations
 
 import io
 
 import numpy as np
-import pandas as pd
 
 from shoulder_fmu.report.summary import ACTIVATION_COLUMNS, TaskAxis, display_name
 
@@ -42,31 +42,55 @@ def _png(fig) -> bytes:
 ENVELOPE_BINS = 2 * int(WIDTH_IN * DPI)
 
 
+class Envelope:
+    """``envelope`` of a series of ``count`` points that comes in consecutive parts (``add``, in order): the same
+    points as of the whole series, holding at most a bin of it."""
+
+    def __init__(self, count: int, bins: int = ENVELOPE_BINS):
+        self.size = -(-count // bins) if count > 2 * bins else None  # points per bin; None: every point kept
+        self.full = count // self.size * self.size if self.size else 0  # the points in whole bins, then the tail
+        self.seen = 0
+        self._open = (np.empty(0), np.empty(0))  # the points of a bin not yet complete
+        self._kept: list[tuple[np.ndarray, np.ndarray]] = []
+
+    def add(self, x, y) -> None:
+        x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+        if self.size is None:
+            self._kept.append((x, y))
+            return
+        binned = max(0, min(len(x), self.full - self.seen))  # of these points, those in whole bins
+        self.seen += len(x)
+        bx, by = np.concatenate([self._open[0], x[:binned]]), np.concatenate([self._open[1], y[:binned]])
+        done = len(bx) // self.size * self.size
+        self._open = (bx[done:], by[done:])
+        rows = by[:done].reshape(-1, self.size)
+        missing = np.isnan(rows)
+        low = np.where(missing, np.inf, rows).argmin(axis=1)
+        high = np.where(missing, -np.inf, rows).argmax(axis=1)
+        gap = np.where(missing.any(axis=1), missing.argmax(axis=1), high)
+        start = np.arange(len(rows))[:, None] * self.size
+        picked = (start + np.sort(np.stack([low, high, gap], axis=1), axis=1)).ravel()
+        picked = picked[np.diff(picked, prepend=-1) > 0]  # a point picked twice (the maximum, no gap) once
+        self._kept += [(bx[picked], by[picked]), (x[binned:].copy(), y[binned:].copy())]  # not views of the part
+
+    def points(self) -> tuple[np.ndarray, np.ndarray]:
+        """The points to draw, of the parts added so far."""
+        return tuple(np.concatenate([p[k] for p in self._kept]) if self._kept else np.empty(0) for k in (0, 1))
+
+
 def envelope(x, y, bins: int = ENVELOPE_BINS) -> tuple[np.ndarray, np.ndarray]:
     """The points of (x, y) that draw the same line at ``bins`` bins across: each bin's minimum and maximum and its
     first NaN (a gap: unsolved frames stay a break in the line), in their order, the last, shorter bin whole. A
     series of up to 2 x bins points is returned as it is."""
-    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
-    size = -(-len(x) // bins)  # points per bin
-    if len(x) <= 2 * bins:
-        return x, y
-    full = len(x) // size * size
-    rows = y[:full].reshape(-1, size)
-    missing = np.isnan(rows)
-    low = np.where(missing, np.inf, rows).argmin(axis=1)
-    high = np.where(missing, -np.inf, rows).argmax(axis=1)
-    gap = np.where(missing.any(axis=1), missing.argmax(axis=1), high)
-    start = np.arange(len(rows))[:, None] * size
-    picked = (start + np.sort(np.stack([low, high, gap], axis=1), axis=1)).ravel()
-    picked = picked[np.r_[True, np.diff(picked) > 0]]  # a point picked twice (the maximum, no gap) once
-    keep = np.concatenate([picked, np.arange(full, len(x))])
-    return x[keep], y[keep]
+    whole = Envelope(len(x), bins)
+    whole.add(x, y)
+    return whole.points()
 
 
-def _plot(ax, x, y, style, label=None):
-    """A line with markers at every point of a short series, or at every twelfth of a long one when ``style``
-    names a marker (to tell lines apart in greyscale); a long series is drawn through its envelope."""
-    x, y = envelope(x, y)
+def _plot(ax, points, style, label=None):
+    """A line through ``points`` (a series' envelope, ``lines``) with markers at every point of a short series, or
+    at every twelfth of a long one when ``style`` names a marker (to tell lines apart in greyscale)."""
+    x, y = points
     style = {"marker": "o" if len(x) <= 30 else None, "markersize": 3, **style}
     if style["marker"] and len(x) > 30:
         style["markevery"] = max(1, len(x) // 12)
@@ -89,67 +113,85 @@ def _min_span(ax, span: float) -> None:
         ax.set_ylim(middle - span / 2, middle + span / 2)
 
 
-def _has(result: pd.DataFrame, columns) -> bool:
-    return set(columns) <= set(result.columns)
+#: Every series a chart draws, by the result columns it is made of: one column (an activation in % of capacity), or
+#: the magnitude of several.
+SERIES = [
+    *[(c,) for c in ACTIVATION_COLUMNS],
+    *[(f"shoulder_{kind}moment_{a}_Nm",) for kind in ("", "static_") for a in AXES],
+    *[tuple(f"shoulder_{kind}moment_{a}_Nm" for a in AXES) for kind in ("", "static_")],
+    ("gh_force_N",),
+    ("gh_compression_N",),
+    ("gh_stability_margin",),
+    *[(f"{joint}_force_{a}_N",) for joint in ("sc", "ac") for a in AXES],
+    *[tuple(f"{joint}_force_{a}_N" for a in AXES) for joint in ("sc", "ac")],
+    ("scapulothoracic_superior_N",),
+    ("scapulothoracic_inferior_N",),
+]
 
 
-def moments(result: pd.DataFrame, axis: TaskAxis, joint: str = "shoulder") -> bytes | None:
-    """External moment at the joint, dynamic (with inertia) against static, per global axis and magnitude."""
-    dynamic = [f"{joint}_moment_{a}_Nm" for a in AXES]
-    static = [f"{joint}_static_moment_{a}_Nm" for a in AXES]
-    if not _has(result, dynamic + static):
+def series(part: dict[str, np.ndarray], columns: tuple[str, ...]) -> np.ndarray:
+    """The values of a series of SERIES in a part of the result table (its columns by name)."""
+    if len(columns) > 1:
+        return np.linalg.norm(np.column_stack([part[c] for c in columns]), axis=1)
+    return 100.0 * part[columns[0]] if columns[0].startswith("activation_") else part[columns[0]]
+
+
+def _has(stats, columns) -> bool:
+    return set(columns) <= stats.columns
+
+
+def moments(stats, axis: TaskAxis) -> bytes | None:
+    """External moment at the shoulder, dynamic (with inertia) against static, per global axis and magnitude."""
+    dynamic = tuple(f"shoulder_moment_{a}_Nm" for a in AXES)
+    static = tuple(f"shoulder_static_moment_{a}_Nm" for a in AXES)
+    if not _has(stats, dynamic + static):
         return None
-    x = axis.values
     fig, axes = _figure(2, 2, 4.6)
-    d, s = result[dynamic].to_numpy(), result[static].to_numpy()
-    series = [(f"{AXIS_WORDS[a]}", d[:, k], s[:, k]) for k, a in enumerate(AXES)]
-    series.append(("magnitude", np.linalg.norm(d, axis=1), np.linalg.norm(s, axis=1)))
+    series = [(f"{AXIS_WORDS[a]}", (d,), (s,)) for a, d, s in zip(AXES, dynamic, static)]
+    series.append(("magnitude", dynamic, static))
     for ax, (title, yd, ys) in zip(axes.flat, series):
-        _plot(ax, x, yd, DYNAMIC, "dynamic")
-        _plot(ax, x, ys, STATIC, "static")
+        _plot(ax, stats.lines[yd], DYNAMIC, "dynamic")
+        _plot(ax, stats.lines[ys], STATIC, "static")
         _min_span(ax, 1.0)
-        ax.set_title(f"{joint} moment, {title}", fontsize=9)
+        ax.set_title(f"shoulder moment, {title}", fontsize=9)
         ax.set_ylabel("N·m", fontsize=8)
         _x_axis(ax, axis)
     axes[0, 0].legend(fontsize=8, frameon=False)
     return _png(fig)
 
 
-def glenohumeral(result: pd.DataFrame, axis: TaskAxis) -> bytes | None:
+def glenohumeral(stats, axis: TaskAxis) -> bytes | None:
     """GH contact force (magnitude and its compression into the glenoid) and the stability margin."""
-    if not _has(result, ["gh_force_N", "gh_stability_margin"]):
+    if not _has(stats, ["gh_force_N", "gh_stability_margin"]):
         return None
-    x = axis.values
     fig, axes = _figure(1, 2, 2.6)
     ax = axes[0, 0]
-    _plot(ax, x, result["gh_force_N"], dict(color="black", linestyle="-", linewidth=1.6), "magnitude")
-    if "gh_compression_N" in result.columns:
-        _plot(ax, x, result["gh_compression_N"], dict(color="#777777", linestyle=":", linewidth=1.6), "compression")
+    _plot(ax, stats.lines["gh_force_N",], dict(color="black", linestyle="-", linewidth=1.6), "magnitude")
+    if _has(stats, ["gh_compression_N"]):
+        _plot(ax, stats.lines["gh_compression_N",], dict(color="#777777", linestyle=":", linewidth=1.6), "compression")
     _min_span(ax, 10.0)
     ax.set_title("GH contact force (humerus on glenoid)", fontsize=9)
     ax.set_ylabel("N", fontsize=8)
     _x_axis(ax, axis)
     ax.legend(fontsize=8, frameon=False)
     ax = axes[0, 1]
-    margin = result["gh_stability_margin"].to_numpy()
-    _plot(ax, x, margin, dict(color="#1b7a3a", linestyle="-", linewidth=1.6))
-    low = min(-0.1, float(margin.min()) - 0.05)
+    _plot(ax, stats.lines["gh_stability_margin",], dict(color="#1b7a3a", linestyle="-", linewidth=1.6))
+    low = min(-0.1, stats.extremes["margin"].value - 0.05)
     ax.axhspan(low, 0.0, color="#f4c7c3", alpha=0.6, linewidth=0)
     ax.axhline(0.0, color="#b03a2e", linewidth=0.9)
     ax.text(0.02, 0.04, "outside the stability cone", transform=ax.transAxes, fontsize=7, color="#b03a2e")
-    ax.set_ylim(low, max(1.05, float(margin.max()) + 0.05))
+    ax.set_ylim(low, max(1.05, stats.margin_high + 0.05))
     ax.set_title("GH stability margin", fontsize=9)
     _x_axis(ax, axis)
     return _png(fig)
 
 
-def girdle_forces(result: pd.DataFrame, axis: TaskAxis) -> bytes | None:
+def girdle_forces(stats, axis: TaskAxis) -> bytes | None:
     """SC and AC joint contact forces (magnitudes and components) and the scapulothoracic contact forces."""
-    sc, ac = [f"sc_force_{a}_N" for a in AXES], [f"ac_force_{a}_N" for a in AXES]
-    if not _has(result, sc + ac):
+    sc, ac = tuple(f"sc_force_{a}_N" for a in AXES), tuple(f"ac_force_{a}_N" for a in AXES)
+    if not _has(stats, sc + ac):
         return None
-    x = axis.values
-    fig, axes = _figure(1, 3 if _has(result, ["scapulothoracic_superior_N"]) else 2, 2.9)
+    fig, axes = _figure(1, 3 if _has(stats, ["scapulothoracic_superior_N"]) else 2, 2.9)
     styles = [
         dict(color="#1f4e9c", linestyle="-", linewidth=1.2),
         dict(color="#d9822b", linestyle="--", linewidth=1.2),
@@ -159,10 +201,9 @@ def girdle_forces(result: pd.DataFrame, axis: TaskAxis) -> bytes | None:
         (axes[0, 0], sc, "SC force (clavicle on sternum)"),
         (axes[0, 1], ac, "AC force (scapula on clavicle)"),
     ):
-        values = result[columns].to_numpy()
-        _plot(ax, x, np.linalg.norm(values, axis=1), dict(color="black", linestyle="-", linewidth=1.8), "magnitude")
+        _plot(ax, stats.lines[columns], dict(color="black", linestyle="-", linewidth=1.8), "magnitude")
         for k, a in enumerate(AXES):
-            _plot(ax, x, values[:, k], styles[k], a)
+            _plot(ax, stats.lines[columns[k],], styles[k], a)
         _min_span(ax, 10.0)
         ax.set_title(title, fontsize=9)
         ax.set_ylabel("N", fontsize=8)
@@ -175,8 +216,8 @@ def girdle_forces(result: pd.DataFrame, axis: TaskAxis) -> bytes | None:
             ("scapulothoracic_superior_N", styles[0], "superior angle"),
             ("scapulothoracic_inferior_N", styles[1], "inferior angle"),
         ):
-            if column in result.columns:
-                _plot(ax, x, result[column], style, label)
+            if _has(stats, [column]):
+                _plot(ax, stats.lines[column,], style, label)
         ax.set_title("scapulothoracic contact", fontsize=9)
         ax.set_ylabel("N", fontsize=8)
         _x_axis(ax, axis)
@@ -184,13 +225,12 @@ def girdle_forces(result: pd.DataFrame, axis: TaskAxis) -> bytes | None:
     return _png(fig)
 
 
-def top_activations(result: pd.DataFrame, axis: TaskAxis, count: int = 6, thresholds=None) -> bytes | None:
+def top_activations(stats, axis: TaskAxis, count: int = 6, thresholds=None) -> bytes | None:
     """%-of-capacity over the task of the ``count`` elements with the highest peaks, with the peak thresholds."""
-    if not _has(result, ACTIVATION_COLUMNS):
+    if not _has(stats, ACTIVATION_COLUMNS):
         return None
-    x = axis.values
-    pct = 100.0 * result[ACTIVATION_COLUMNS].to_numpy(dtype=float)
-    order = np.argsort(-pct.max(axis=0))[:count]
+    x0 = axis.values[0]
+    order = np.argsort(-stats.peak_pct)[:count]
     fig, axes = _figure(1, 1, 2.8)
     ax = axes[0, 0]
     linestyles = ["-", "--", "-.", ":", "-", "--"]
@@ -199,20 +239,19 @@ def top_activations(result: pd.DataFrame, axis: TaskAxis, count: int = 6, thresh
     for k, i in enumerate(order):
         _plot(
             ax,
-            x,
-            pct[:, i],
+            stats.lines[ACTIVATION_COLUMNS[i],],
             dict(
                 color=colours[k % 6], linestyle=linestyles[k % 6], linewidth=1.4, marker=markers[k % 6], markersize=3.5
             ),
             display_name(ACTIVATION_COLUMNS[i].removeprefix("activation_")),
         )
-    if pct.max() > 100.0:
+    if stats.peak_pct.max() > 100.0:
         ax.axhline(100.0, color="black", linewidth=0.9)
-        ax.text(x[0], 100.0, " capacity 100 %", fontsize=7, va="bottom")
+        ax.text(x0, 100.0, " capacity 100 %", fontsize=7, va="bottom")
     if thresholds is not None:
         for value, label in ((thresholds.peak_caution, "peak caution"), (thresholds.peak_high, "peak high")):
             ax.axhline(value, color="#b03a2e", linewidth=0.8, linestyle=(0, (4, 3)))
-            ax.text(x[0], value, f" {label} {value:g} %", fontsize=7, color="#b03a2e", va="bottom")
+            ax.text(x0, value, f" {label} {value:g} %", fontsize=7, color="#b03a2e", va="bottom")
     ax.set_ylabel("% of capacity", fontsize=8)
     _x_axis(ax, axis)
     ax.set_title(f"the {len(order)} most loaded muscle elements", fontsize=9)

@@ -96,10 +96,10 @@ def task_axis(task: pd.DataFrame) -> TaskAxis:
     motion in time when the frames are at most SAMPLED_STEP_S apart; else separate postures."""
     time = task["time_s"].to_numpy(dtype=float)
     load = np.linalg.norm(task[HAND_FORCE_COLUMNS].to_numpy(dtype=float), axis=1)
-    posture = task[[c for c in task.columns if c.endswith("_deg")]].to_numpy(dtype=float)
+    posture_range = max(np.ptp(task[c].to_numpy(dtype=float)) for c in task.columns if c.endswith("_deg"))
     if len(task) > 1:
         steps = np.diff(load)
-        if np.ptp(posture, axis=0).max() < 1e-6 and (np.all(steps > 1e-9) or np.all(steps < -1e-9)):
+        if posture_range < 1e-6 and (np.all(steps > 1e-9) or np.all(steps < -1e-9)):
             return TaskAxis("load", load)
         if np.median(np.diff(time)) <= SAMPLED_STEP_S:
             return TaskAxis("time", time)
@@ -171,41 +171,100 @@ def exposure(task: pd.DataFrame, work_period_h: float | None = None) -> Exposure
     return Exposure(task_axis(task), work_period_h)
 
 
-def has_activations(result: pd.DataFrame) -> bool:
-    return set(ACTIVATION_COLUMNS) <= set(result.columns)
-
-
-def _time_weights(time: np.ndarray) -> np.ndarray:
-    """Each frame's share of the task's time (half the interval to each neighbour)."""
-    if len(time) == 1:
+def time_weights(time: np.ndarray, before: float | None = None, after: float | None = None) -> np.ndarray:
+    """Each frame's share of the task's time, unnormalised: half the interval to each neighbour, ``before`` and
+    ``after`` the times of the frames either side of these (None at the task's ends; a one-frame task weighs 1)."""
+    if len(time) == 1 and before is None and after is None:
         return np.ones(1)
-    step = np.diff(time)
-    weights = np.zeros(len(time))
+    extended = np.concatenate([[before] if before is not None else [], time, [after] if after is not None else []])
+    step = np.diff(extended)
+    weights = np.zeros(len(extended))
     weights[:-1] += step / 2
     weights[1:] += step / 2
-    return weights / weights.sum()
+    return weights[before is not None : len(weights) - (after is not None)]
 
 
-def time_level(values: np.ndarray, weights: np.ndarray, level: float) -> np.ndarray:
-    """Per column of ``values`` (frames x series), the value below which the series spends ``level`` of the time
-    (frames weighted by ``weights``): the amplitude probability distribution's level."""
-    order = np.argsort(values, axis=0)
-    cumulative = np.cumsum(weights[order], axis=0)
-    k = np.argmax(cumulative >= level - 1e-12, axis=0)
-    return np.take_along_axis(values, order, axis=0)[k, np.arange(values.shape[1])]
+def _order_keys(values: np.ndarray) -> np.ndarray:
+    """Unsigned integers in the order of the float64 ``values`` (-0.0 taken as 0.0): their bit patterns, the sign
+    bit set for the positive and every bit flipped for the negative."""
+    bits = (np.asarray(values, dtype=np.float64) + 0.0).view(np.uint64)
+    keys = bits >> np.uint64(63)
+    np.negative(keys, out=keys)  # all ones for the negative, zero for the positive
+    keys |= np.uint64(1 << 63)
+    keys ^= bits
+    return keys
 
 
-def muscle_table(result: pd.DataFrame, thresholds: Thresholds, exposure: Exposure) -> pd.DataFrame:
+class TimeLevels:
+    """The ``levels`` of the time distribution of several series (the value below which each spends that share
+    of the time, frames weighted by ``time_weights``) over a task that comes in consecutive parts, exactly: the
+    smallest value v of a series whose frames at or below v weigh at least ``level - 1e-12`` of the time, as a sort
+    of the whole series would find it, in bounded memory. Radix selection on the values' order keys
+    (``_order_keys``), 16 bits a pass: each pass (``add`` every part, then ``next_pass``) sums the weights of the
+    frames whose key has the bits found so far by their next 16 bits, and keeps the 16 bits where the level is
+    reached; after PASSES passes every bit is known. The weights are summed in another order than the sort's
+    cumulative sum, so a level that a frame reaches within rounding (1e-16 of the time) of the 1e-12 allowance
+    could fall on its neighbour: the same allowance a sort has for its own rounding."""
+
+    DIGIT_BITS = 16
+    PASSES = 64 // DIGIT_BITS
+
+    def __init__(self, series: int, levels: tuple[float, ...]):
+        self.levels = np.asarray(levels, dtype=float)
+        self.passes_done = 0
+        self.total = 0.0  # the weight of every frame
+        self._prefix = np.zeros((series, len(levels)), dtype=np.uint64)  # the key bits found so far
+        self._below = np.zeros((series, len(levels)))  # the weight of the frames below them
+        self._weights = np.zeros((series, 1, 1 << self.DIGIT_BITS))  # the first pass: one for all levels
+
+    @property
+    def done(self) -> bool:
+        return self.passes_done == self.PASSES
+
+    def add(self, values: np.ndarray, weights: np.ndarray) -> None:
+        """A part's values (frames x series) and its frames' weights, in this pass."""
+        keys = _order_keys(values)
+        shift = np.uint64(64 - self.DIGIT_BITS * (self.passes_done + 1))
+        digits = ((keys >> shift) & np.uint64((1 << self.DIGIT_BITS) - 1)).astype(np.intp)
+        if self.passes_done == 0:  # every frame counts, alike for every level
+            self.total += float(weights.sum())
+            flat = digits + np.arange(digits.shape[1]) * self._weights.shape[-1]  # series by series
+            np.add.at(self._weights.reshape(-1), flat.ravel(), np.repeat(weights, digits.shape[1]))
+            return
+        found = keys >> (shift + np.uint64(self.DIGIT_BITS))
+        for series, level in np.ndindex(self._prefix.shape):
+            inside = found[:, series] == self._prefix[series, level]
+            np.add.at(self._weights[series, level], digits[inside, series], weights[inside])
+
+    def next_pass(self) -> None:
+        """Keep the next 16 bits of each level's key, found in the pass just done."""
+        for series, level in np.ndindex(self._prefix.shape):
+            weights = self._weights[series, min(level, self._weights.shape[1] - 1)]
+            cumulative = self._below[series, level] + np.cumsum(weights)
+            reached = int(np.searchsorted(cumulative, (self.levels[level] - 1e-12) * self.total))
+            digit = min(reached, int(np.flatnonzero(weights)[-1]))  # rounding may leave the level just short
+            if digit:
+                self._below[series, level] = cumulative[digit - 1]
+            self._prefix[series, level] = (self._prefix[series, level] << np.uint64(self.DIGIT_BITS)) | np.uint64(digit)
+        self.passes_done += 1
+        self._weights = np.zeros((*self._prefix.shape, 1 << self.DIGIT_BITS))
+
+    def values(self) -> np.ndarray:
+        """(series x levels) the levels' values, once ``done``."""
+        keys = self._prefix
+        bits = np.where(keys >> np.uint64(63), keys & ~np.uint64(1 << 63), ~keys)
+        return bits.view(np.float64)
+
+
+def muscle_table(stats, thresholds: Thresholds, exposure: Exposure) -> pd.DataFrame:
     """One row per element in the result table's order: element, peak_pct, peak_frame, median_pct and
     level90_pct (the time distribution's median and 90 % level; NaN unless the frames are a motion in time),
-    flag ('', 'caution', 'high', 'over capacity') and why (the criterion it met, e.g. 'peak ≥ 50 %')."""
-    pct = 100.0 * result[ACTIVATION_COLUMNS].to_numpy(dtype=float)
-    peak, peak_frame = pct.max(axis=0), np.argmax(pct, axis=0)
-    nan = np.full(len(peak), np.nan)
-    median = level = nan
-    if exposure.axis.kind == "time":
-        weights = _time_weights(result["time_s"].to_numpy(dtype=float))
-        median, level = time_level(pct, weights, MEDIAN_LEVEL), time_level(pct, weights, PEAK_LEVEL)
+    flag ('', 'caution', 'high', 'over capacity') and why (the criterion it met, e.g. 'peak ≥ 50 %'); ``stats``:
+    the result's numbers (``report.result.summarise``)."""
+    peak, peak_frame = stats.peak_pct, stats.peak_frame
+    median = level = np.full(len(peak), np.nan)
+    if stats.time_levels is not None:
+        median, level = stats.time_levels.T
     t = thresholds
     if exposure.sustained:
         tests = [
@@ -235,19 +294,31 @@ def muscle_table(result: pd.DataFrame, thresholds: Thresholds, exposure: Exposur
     )
 
 
-def critical_frame(result: pd.DataFrame, rule: str = "gh") -> tuple[int, str]:
+#: The rules whose smallest value is critical (the others: the largest).
+LOWEST_RULES = ("margin",)
+
+
+def critical_frame(extremes: dict, rule: str = "gh") -> tuple[int, str]:
     """The frame to picture and the rule that chose it (a key of CRITICAL_RULES): ``rule``, or the largest
-    shoulder moment when the result table lacks the rule's columns."""
+    shoulder moment when the result table lacks the rule's columns. ``extremes``: by rule, the extreme of its
+    ``critical_series`` over the result and its frame (``report.result.summarise``)."""
     if rule not in CRITICAL_RULES:
         raise InputError(f"{rule!r}: expected one of {', '.join(CRITICAL_RULES)}", field="critical")
-    if not set(_CRITICAL_COLUMNS[rule]) <= set(result.columns):
+    if rule not in extremes:
         rule = "moment"
-    values = result[_CRITICAL_COLUMNS[rule]].to_numpy(dtype=float)
-    if rule == "moment":
-        return int(np.argmax(np.linalg.norm(values, axis=1))), rule
-    if rule == "margin":
-        return int(np.argmin(values[:, 0])), rule
-    return int(np.argmax(values.max(axis=1))), rule
+    return extremes[rule].frame, rule
+
+
+def critical_series(part: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Of a part of a result table (its columns by name), the series each rule of CRITICAL_RULES whose columns it
+    has picks its frame by: the GH force, the shoulder moment's magnitude, each frame's most loaded element, the
+    stability margin."""
+    series = {}
+    for rule, columns in _CRITICAL_COLUMNS.items():
+        if set(columns) <= part.keys():
+            values = np.column_stack([part[c] for c in columns])
+            series[rule] = np.linalg.norm(values, axis=1) if rule == "moment" else values.max(axis=1)
+    return series
 
 
 def check_frame(frame: int, count: int) -> int:
@@ -257,22 +328,29 @@ def check_frame(frame: int, count: int) -> int:
     return frame % count
 
 
-def check_result(result: pd.DataFrame, source: str) -> None:
-    """A result table fit for a report: rows, time_s, the shoulder moments, finite numbers in every column used."""
-    if len(result) == 0:
-        raise InputError("the result table has no rows: expected at least one frame", source=source)
-    missing = [c for c in ["time_s", *MOMENT_COLUMNS] if c not in result.columns]
+def check_result_columns(columns, source: str) -> None:
+    """The columns of a result table fit for a report: time_s and the shoulder moments."""
+    missing = [c for c in ["time_s", *MOMENT_COLUMNS] if c not in columns]
     if missing:
         raise InputError(
             f"missing column(s) {', '.join(missing)}: expected a result table of shoulder-fmu analyze", source=source
         )
-    numeric = result.select_dtypes(include=[np.number])
-    bad = np.argwhere(~np.isfinite(numeric.to_numpy(dtype=float)))
+
+
+def check_result_part(part: pd.DataFrame, source: str, first_row: int = 0) -> dict[str, np.ndarray]:
+    """The numeric columns of a part of a result table by name, once checked: finite numbers in every column
+    (``first_row``: the part's first row in the whole table, which errors name), and no text but the side."""
+    numeric = part.select_dtypes(include=[np.number])
+    values = numeric.to_numpy(dtype=float)
+    bad = np.argwhere(~np.isfinite(values))
     if len(bad):
         row, col = bad[0]
         raise InputError(
-            "NaN or infinite value: expected a number", source=f"{source} row {row}", field=numeric.columns[col]
+            "NaN or infinite value: expected a number",
+            source=f"{source} row {first_row + row}",
+            field=numeric.columns[col],
         )
-    text = [c for c in result.columns if c not in numeric.columns and c != "side"]
+    text = [c for c in part.columns if c not in numeric.columns and c != "side"]
     if text:
         raise InputError("non-numeric column: expected numbers", source=source, field=text[0])
+    return dict(zip(numeric.columns, values.T))
