@@ -4,6 +4,7 @@ surface, the pull at an end along the path's free segment (the length's gradient
 wrapping."""
 
 import ctypes
+import re
 import subprocess
 
 import numpy as np
@@ -12,7 +13,19 @@ from scipy.optimize import minimize
 from support import REPO
 
 SRC = REPO / "shoulder_fmu" / "core"
-MAXPATH = 32  # SM_MAXPATH
+
+
+def header_constant(name: str) -> int:
+    """A #define of the core's headers: the sizes the ctypes layouts below must match."""
+    for header in (SRC / "src" / "sm_internal.h", SRC / "include" / "shoulder.h"):
+        found = re.search(rf"#define {name}\s+(\d+)", header.read_text())
+        if found:
+            return int(found.group(1))
+    raise LookupError(name)
+
+
+MAXPATH = header_constant("SM_MAXPATH")
+WARM = header_constant("SM_WRAP_WARM")
 ARC = 6
 
 
@@ -82,13 +95,13 @@ def wrap(tmp_path_factory):
 @pytest.fixture(scope="module")
 def ellipsoid(wrap, tmp_path_factory):
     so = ctypes.CDLL(str(next(tmp_path_factory.getbasetemp().glob("wrap*/libwrap.so"))))
-    v3, m9, warm9 = ctypes.c_double * 3, ctypes.c_double * 9, ctypes.c_double * 9
-    so.sm_wrap_ellipsoid.argtypes = [ctypes.POINTER(WrapPath), v3, v3, v3, m9, v3, ctypes.POINTER(warm9), ctypes.c_int]
+    v3, m9, warm_t = ctypes.c_double * 3, ctypes.c_double * 9, ctypes.c_double * WARM
+    so.sm_wrap_ellipsoid.argtypes = [ctypes.POINTER(WrapPath), v3, v3, v3, m9, v3, ctypes.POINTER(warm_t), ctypes.c_int]
 
     def solve(a, b, radii, axes=None, c=None, warm=None):
         axes, c = np.eye(3) if axes is None else axes, np.zeros(3) if c is None else c
         w = WrapPath()
-        state = warm9(*(warm if warm is not None else np.zeros(9)))
+        state = warm_t(*(warm if warm is not None else np.zeros(WARM)))
         hit = so.sm_wrap_ellipsoid(
             ctypes.byref(w), v3(*a), v3(*b), v3(*c), m9(*np.ravel(axes)), v3(*radii), ctypes.byref(state), ARC
         )

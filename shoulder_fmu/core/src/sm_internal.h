@@ -14,6 +14,7 @@
 #define SM_MAXWRAP     3
 #define SM_MAXSEGWRAP  2
 #define SM_MAXOBSTACLE 16
+#define SM_WRAP_WARM   19 /* doubles of an ellipsoid wrap's warm start (sm_wrap_ellipsoid) */
 #define SM_MAXNODE     (SM_MAXPOINT + 2 * SM_MAXWRAP) /* points and tangent points of a strand's path */
 enum { SM_OBSTACLE_SPHERE = 1, SM_OBSTACLE_CYLINDER, SM_OBSTACLE_ELLIPSOID };
 /* The bodies whose equilibrium a muscle's tension enters (force.c), each with its moment centre: the arm
@@ -115,8 +116,8 @@ struct sm_data {
     int muscle_npath[SM_NMUSCLE];
     int muscle_wrapped[SM_NMUSCLE];
     double moment_arm[SM_NMUSCLE][SM_NARTICULATION][3];
-    double muscle_wrench[SM_NMUSCLE][SM_NEQBODY][6];  /* force and moment (about its centre) of a unit tension */
-    double strand_warm[SM_MAXSTRAND][SM_MAXWRAP][10]; /* ellipsoid wraps: warm start (sm_wrap_ellipsoid) */
+    double muscle_wrench[SM_NMUSCLE][SM_NEQBODY][6]; /* force and moment (about its centre) of a unit tension */
+    double strand_warm[SM_MAXSTRAND][SM_MAXWRAP][SM_WRAP_WARM];                  /* ellipsoid wraps: warm start */
     double obstacle_centre[SM_MAXOBSTACLE][3], obstacle_axes[SM_MAXOBSTACLE][9]; /* this frame's, global (rows) */
     double ligament_length[SM_NLIGAMENT];
     double ligament_point[SM_NLIGAMENT][2][3];
@@ -196,10 +197,10 @@ int sm_wrap_cylinder(sm_wrap_path* w, const double a[3], const double b[3], cons
                      double r, double half_length, const double* side, int narc);
 /* Over an ellipsoid (centre c, rows of axes = its axes, semi-axes radii): the shortest path (a geodesic between
  * the lines from the ends). warm, kept between calls (zeros: none): where the path left a's side (the ellipsoid
- * frame scaled to the unit sphere), the two ends then (ellipsoid frame) and the rate of the solver's mismatch;
- * returns as sm_wrap_sphere. */
+ * frame scaled to the unit sphere), the two ends then (ellipsoid frame), the rate of the solver's mismatch, and
+ * the last call's moves of that start and of the ends (SM_WRAP_WARM doubles); returns as sm_wrap_sphere. */
 int sm_wrap_ellipsoid(sm_wrap_path* w, const double a[3], const double b[3], const double c[3], const double axes[9],
-                      const double radii[3], double warm[10], int narc);
+                      const double radii[3], double warm[SM_WRAP_WARM], int narc);
 /* 1 when the straight line a-b passes inside the ellipsoid, else 0. */
 int sm_ellipsoid_cut(const double a[3], const double b[3], const double c[3], const double axes[9],
                      const double radii[3]);

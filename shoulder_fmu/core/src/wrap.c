@@ -5,7 +5,7 @@
  * each end a line touching the ellipsoid, between the two touching points a geodesic, found by shooting from the
  * first end's silhouette until the geodesic leaves along the line to the other end (started from the shortest
  * path in a plane through both ends, which is what the source models' ellipsoid wrapping computes, and then from
- * the last frame's). Being the shortest path, its pull at each end is along its free segment, so the moment arms
+ * the last call's, moved on as it moved in that call). Being the shortest path, its pull at each end is along its free segment, so the moment arms
  * r x u are exactly -dL/dtheta (a planar path's are not).
  * The collision test is the wrap condition itself: the path wraps exactly when the straight line would cut the
  * obstacle (or, for a cylinder with a prescribed side, would pass on the wrong side of it), so length and direction
@@ -272,6 +272,7 @@ int sm_ellipsoid_cut(const double a[3], const double b[3], const double c[3], co
 #define GEODESIC_TOLERANCE  1e-8 /* of the end mismatch (sine of an angle): moment arms to ~1e-9 m */
 #define GEODESIC_CONVERGED  1e-6 /* a mismatch above this after the secant steps: no solution from that start */
 #define WARM_DISTANCE       0.25 /* the ends may have moved this many smallest radii for a warm start */
+#define ALONG_MAX           2.0  /* a warm start goes on at most twice the last move */
 
 static void geodesic_rate(const double D[3], const double x[3], const double v[3], double dx[3], double dv[3]) {
     double g[3], Dv[3];
@@ -496,7 +497,7 @@ static int geodesic_from(const double al[3], const double bl[3], const double r[
 }
 
 int sm_wrap_ellipsoid(sm_wrap_path* w, const double a[3], const double b[3], const double c[3], const double axes[9],
-                      const double radii[3], double warm[10], int narc) {
+                      const double radii[3], double warm[SM_WRAP_WARM], int narc) {
     double al[3], bl[3], t[3], D[3], r[3];
     v3_sub(t, a, c);
     m3_mulv(al, axes, t);
@@ -539,12 +540,26 @@ int sm_wrap_ellipsoid(sm_wrap_path* w, const double a[3], const double b[3], con
     const double rmin = r[0] < r[1] ? (r[0] < r[2] ? r[0] : r[2]) : (r[1] < r[2] ? r[1] : r[2]);
     int use_warm =
         v3_dot(warm, warm) > 0.5 && v3_norm(moved_a) < WARM_DISTANCE * rmin && v3_norm(moved_b) < WARM_DISTANCE * rmin;
+    /* a warm start goes on as the last one moved: by the share of the last call's move of the ends that this
+     * call's repeats (1 frame after frame of a smooth motion; less in the passes of a two-obstacle segment, whose
+     * moves shrink), the start moves by that share of the last call's move of it */
+    double ends_move[6], along = 0.0, last_move2 = 0.0;
+    v3_copy(ends_move, moved_a);
+    v3_copy(ends_move + 3, moved_b);
+    for (int k = 0; k < 6; k++) {
+        along += ends_move[k] * warm[13 + k];
+        last_move2 += warm[13 + k] * warm[13 + k];
+    }
+    along = last_move2 > 0.0 ? along / last_move2 : 0.0;
+    along = along < 0.0 ? 0.0 : (along > ALONG_MAX ? ALONG_MAX : along);
+    double start_before[3];
+    v3_copy(start_before, warm);
     geodesic g1;
     double pts[GEODESIC_MAXSTEP][3];
     for (;; use_warm = 0) {
         double start[3];
         if (use_warm) {
-            for (int k = 0; k < 3; k++) start[k] = warm[k] * r[k];
+            for (int k = 0; k < 3; k++) start[k] = (warm[k] + along * warm[10 + k]) * r[k];
         } else if (!best_plane_start(al, u, closest, r, D, chord, start)) {
             return 0;
         }
@@ -553,6 +568,8 @@ int sm_wrap_ellipsoid(sm_wrap_path* w, const double a[3], const double b[3], con
         if (!use_warm) return 0;
     }
     for (int k = 0; k < 3; k++) warm[k] = g1.t0[k] / r[k];
+    for (int k = 0; k < 3; k++) warm[10 + k] = use_warm ? warm[k] - start_before[k] : 0.0; /* the moves */
+    for (int k = 0; k < 6; k++) warm[13 + k] = use_warm ? ends_move[k] : 0.0;
     v3_copy(warm + 3, al);
     v3_copy(warm + 6, bl);
     m3_tmulv(w->t0, axes, g1.t0);
