@@ -305,7 +305,7 @@ void sm_muscle_geometry(const sm_model* m, sm_data* d, int drawn) {
     for (int k = 0; k < m->nstrand; k++) {
         const sm_strand* s = &m->strand[k];
         const int i = s->muscle, first = k == 0 || m->strand[k - 1].muscle != i;
-        path_nodes pn = {0};
+        path_nodes pn; /* (strand_path sets every field it reads) */
         double scratch[SM_MAXPATH][3];
         int npoly;
         strand_path(m, d, k, angle, drawn, &pn, first ? d->muscle_path[i] : scratch,
