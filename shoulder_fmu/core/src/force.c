@@ -169,12 +169,11 @@ void sm_accept_solution(const sm_model* m, sm_data* d, const double* x, int solv
     d->have_solution = solver_status == SM_IPM_CONVERGED;
     d->solver_status = solver_status;
     d->solver_iterations = iterations;
-    double r2 = 0.0, objective = 0.0;
-    for (int i = 0; i < SM_NEQ; i++) {
-        double r = -d->b[i];
-        for (int j = 0; j < SM_NX; j++) r += d->A[i * SM_NX + j] * x[j];
-        r2 += r * r;
-    }
+    double r[SM_NEQ], r2 = 0.0, objective = 0.0;
+    for (int i = 0; i < SM_NEQ; i++) r[i] = -d->b[i];
+    for (int j = 0; j < SM_NX; j++) /* column by column: the rows' sums are independent chains, each in j order */
+        for (int i = 0; i < SM_NEQ; i++) r[i] += d->A[i * SM_NX + j] * x[j];
+    for (int i = 0; i < SM_NEQ; i++) r2 += r[i] * r[i];
     for (int j = 0; j < SM_NX; j++) objective += d->cost[j] * x[j] * x[j] * x[j];
     d->residual = sqrt(r2);
     d->objective = objective;

@@ -121,8 +121,10 @@ static int check_input(const sm_ipm_settings* set, int n, int m, const double* A
     if (set->max_iter < 0 || !(set->tol_primal > 0) || !(set->tol_dual > 0) || !(set->tol_gap > 0))
         return fail(info, SM_IPM_BAD_INPUT, "settings: max_iter must be >= 0 and the tolerances > 0");
     for (int i = 0; i < m; i++) {
-        double row = 0.0;
-        for (int j = 0; j < n; j++) row += fabs(A[(size_t)i * n + j]);
+        const double* a_i = A + (size_t)i * n;
+        double part[4] = {0.0, 0.0, 0.0, 0.0}; /* (independent chains: the order does not matter here) */
+        for (int j = 0; j < n; j++) part[j & 3] += fabs(a_i[j]);
+        const double row = (part[0] + part[1]) + (part[2] + part[3]);
         if (!isfinite(row)) /* (NaN and inf reach the sum: the entries are searched only then) */
             for (int j = 0; j < n; j++) {
                 const double a = A[(size_t)i * n + j];
@@ -175,8 +177,13 @@ static void swap_rows(sm_ipm_work* w, int a, int b) {
  * RANK_TOL x the largest of the free columns (the rank is k). */
 static int choose_pivot(const sm_ipm_work* w, int k, double largest, int* row, int* col) {
     const int m = w->m, nf = w->nf;
-    int in_row[SM_IPM_M] = {0}, in_col[SM_IPM_N] = {0};
-    double col_max[SM_IPM_N] = {0.0}, big = 0.0;
+    int in_row[SM_IPM_M], in_col[SM_IPM_N];
+    double col_max[SM_IPM_N], big = 0.0;
+    for (int i = k; i < m; i++) in_row[i] = 0;
+    for (int c = k; c < nf; c++) {
+        in_col[c] = 0;
+        col_max[c] = 0.0;
+    }
     for (int c = k; c < nf; c++)
         for (int i = k; i < m; i++) {
             const double a = fabs(w->Qf[c][i]);
