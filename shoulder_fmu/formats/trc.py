@@ -56,11 +56,13 @@ def read_trc(path: str | pathlib.Path) -> Markers:
             field="NumMarkers",
         )
     width = 2 + 3 * len(names)
-    rows = [(n, _split(line, comma)) for n, line in enumerate(lines[5:], 6) if line.strip(" \t,")]
-    if not rows:
+    # each line split as it is parsed: the fields of every line at once took 10 times the file's size
+    frames = sum(1 for line in lines[5:] if line.strip(" \t,"))
+    if not frames:
         raise InputError("no frames after the header", source=source, line=5)
-    time = np.empty(len(rows))
-    xyz = np.empty((len(rows), len(names), 3))
+    time = np.empty(frames)
+    xyz = np.empty((frames, len(names), 3))
+    rows = ((n, _split(line, comma)) for n, line in enumerate(lines[5:], 6) if line.strip(" \t,"))
     for r, (n, fields) in enumerate(rows):
         fields = fields[:width] if all(f == "" for f in fields[width:]) else fields
         if len(fields) != width:
@@ -74,9 +76,10 @@ def read_trc(path: str | pathlib.Path) -> Markers:
             xyz[r, k // 3, k % 3] = np.nan if f == "" else parse_number(f, source, n, f"{names[k // 3]} {'XYZ'[k % 3]}")
     notes = []
     stated = header.get("NumFrames", "")
-    if stated.isdigit() and int(stated) != len(rows):
-        notes.append(f"the header says NumFrames {stated} but the file has {len(rows)} frames: all {len(rows)} read")
-    return Markers(names, time, xyz * UNITS[units], rate, source, notes)
+    if stated.isdigit() and int(stated) != frames:
+        notes.append(f"the header says NumFrames {stated} but the file has {frames} frames: all {frames} read")
+    xyz *= UNITS[units]
+    return Markers(names, time, xyz, rate, source, notes)
 
 
 def write_trc(markers: Markers, path: str | pathlib.Path, units: str = "mm", comma: bool = False) -> None:
