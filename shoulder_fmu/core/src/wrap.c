@@ -424,7 +424,8 @@ static int bracketed_root(const double al[3], const double bl[3], const double r
 
 /* From the start's angle (0): secant steps, the first along *slope (the mismatch's rate kept from the last call;
  * 0: probed), until the mismatch changes sign, then the bracketed root. A shot that finds no path (it would turn
- * more than GEODESIC_MAXTURN) shortens the step. */
+ * more than GEODESIC_MAXTURN) shortens the step. *slope keeps the last secant's rate, also when the sign changed
+ * (before, only while it had not: a stale rate made a third shot of two in three calls on a moving arm). */
 static int local_root(const double al[3], const double bl[3], const double r[3], const double D[3],
                       const silhouette* sil, double* slope, double (*pts)[3], geodesic* g) {
     if (!shoot(al, bl, r, D, sil, 0.0, pts, g)) return 0;
@@ -443,9 +444,9 @@ static int local_root(const double al[3], const double bl[3], const double r[3],
             step *= 0.5;
         }
         const double a1 = a0 + step, m1 = g->mismatch;
+        if (m1 != m0) *slope = (m1 - m0) / (a1 - a0);
         if (fabs(m1) <= GEODESIC_TOLERANCE) return 1;
         if ((m1 > 0) != (m0 > 0)) return bracketed_root(al, bl, r, D, sil, a0, m0, a1, m1, pts, g);
-        if (m1 != m0) *slope = (m1 - m0) / (a1 - a0);
         a0 = a1;
         m0 = m1;
     }
