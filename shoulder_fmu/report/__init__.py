@@ -118,7 +118,7 @@ def _findings(
     axis = exposure.axis
     frame, rule = stats.critical
     posture = task.iloc[frame]
-    load = np.linalg.norm(task[summary.HAND_FORCE_COLUMNS].to_numpy(dtype=float), axis=1)
+    load = summary.hand_load(task)
     others = ", ".join(f"--critical {r}" for r in summary.CRITICAL_RULES if r != rule)
     lines = [
         f"<b>Critical frame</b>, the frame of {summary.CRITICAL_RULES[rule]} ({others} choose another rule): "

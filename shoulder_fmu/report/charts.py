@@ -33,6 +33,7 @@ def _figure(rows: int, cols: int, height_in: float):
 def _png(fig) -> bytes:
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=DPI)
+    fig.clear()  # its drawing's buffers (15 MB a chart) are otherwise kept until the garbage collector runs
     return buffer.getvalue()
 
 

@@ -254,6 +254,9 @@ def summarise(
             for _, part, weights in _weighted(result.parts(["time_s", *ACTIVATION_COLUMNS]), True):
                 levels.add(_pct(part), weights)
             levels.next_pass()
+    import pyarrow
+
+    pyarrow.default_memory_pool().release_unused()  # the pages the parts were read into (70 MB after 8 h)
     return ResultStats(
         rows=rows,
         columns=frozenset(columns),

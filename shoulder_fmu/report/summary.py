@@ -91,11 +91,21 @@ class TaskAxis:
         return self.at(frame) + ("" if self.kind == "frame" else f" (frame {frame})")
 
 
+def hand_load(task: pd.DataFrame) -> np.ndarray:
+    """Each frame's hand load, N (the magnitude of the hand force), computed a part at a time: a whole shift's
+    three columns copied at once would take 70 MB."""
+    from shoulder_fmu.task import PART_ROWS
+
+    parts = range(0, len(task), PART_ROWS)
+    forces = (task[HAND_FORCE_COLUMNS].iloc[start : start + PART_ROWS].to_numpy(dtype=float) for start in parts)
+    return np.concatenate([np.linalg.norm(force, axis=1) for force in forces]) if len(task) else np.empty(0)
+
+
 def task_axis(task: pd.DataFrame) -> TaskAxis:
     """A load sweep when the posture stays the same and the hand load rises (or falls) from frame to frame; a
     motion in time when the frames are at most SAMPLED_STEP_S apart; else separate postures."""
     time = task["time_s"].to_numpy(dtype=float)
-    load = np.linalg.norm(task[HAND_FORCE_COLUMNS].to_numpy(dtype=float), axis=1)
+    load = hand_load(task)
     posture_range = max(np.ptp(task[c].to_numpy(dtype=float)) for c in task.columns if c.endswith("_deg"))
     if len(task) > 1:
         steps = np.diff(load)
