@@ -1,12 +1,14 @@
-"""A whole shift through ``shoulder-fmu analyze`` (issue 18): wall time and peak memory of the command as a user
-runs it, a CSV task of a synthetic 100 Hz recording in, Parquet results out, dynamics on.
+"""A whole shift through ``shoulder-fmu analyze`` and ``shoulder-fmu report`` (issue 18): wall time and peak memory
+of each command as a user runs it, a CSV task of a synthetic 100 Hz recording in, Parquet results out, dynamics on,
+then the PDF report of those results (``report RESULTS --task TASK``; ``--no-report`` leaves it out).
 
     .venv/bin/python benchmarks/long_recording.py --hours 1 8
     .venv/bin/python benchmarks/long_recording.py --hours 1 8 --cli streamed=.venv/bin/shoulder-fmu \
         --before whole=/path/to/an/older/checkout/.venv/bin/shoulder-fmu --before-hours 1
 
 Each --cli is run on the same task files, one after the other per length; each --before only at the
---before-hours lengths (a version that holds the whole recording would need 11 GB for 8 h). --whole PYTHON runs
+--before-hours lengths (a version that holds the whole recording would need 11 GB for 8 h). Each of them then
+writes the report of its own results. --whole PYTHON runs
 the whole-recording path of that Python's shoulder_fmu (read the task whole, ``analyze``, ``to_parquet``: what
 ``analyze`` did before issue 18) at the --before-hours lengths: the same core as the streamed run, so that the
 comparison is of the streaming alone when the core has changed since. The machine is
@@ -76,16 +78,16 @@ WHOLE = (
 )
 
 
-def measure(command: list[str], task: pathlib.Path, result: pathlib.Path) -> tuple[float, float, float]:
-    """(wall seconds, CPU seconds, peak resident MiB) of ``command task -o result``. The CPU time is the steadier
-    figure on a shared machine (the wall time includes waiting for the other engineers' work)."""
+def measure(command: list[str]) -> tuple[float, float, float]:
+    """(wall seconds, CPU seconds, peak resident MiB) of ``command``. The CPU time is the steadier figure on a
+    shared machine (the wall time includes waiting for the other engineers' work)."""
     start = time.perf_counter()
     environment = {**os.environ, "PYTHONSAFEPATH": "1"}  # python -c: the installed package, not a checkout here
-    pid = os.posix_spawn(command[0], [*command, str(task), "-o", str(result)], environment)
+    pid = os.posix_spawn(command[0], command, environment)
     _, status, usage = os.wait4(pid, 0)
     seconds = time.perf_counter() - start
     if os.waitstatus_to_exitcode(status) != 0:
-        raise SystemExit(f"{' '.join(command)} {task} failed (exit {os.waitstatus_to_exitcode(status)})")
+        raise SystemExit(f"{' '.join(command)} failed (exit {os.waitstatus_to_exitcode(status)})")
     return seconds, usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024.0
 
 
@@ -119,11 +121,14 @@ def main() -> None:
         help="where the tasks and results go (default: a temporary folder; tasks already there are reused)",
     )
     parser.add_argument("--output-suffix", default=".parquet", help="result format (default .parquet)")
+    parser.add_argument("--no-report", action="store_true", help="measure analyze alone")
     args = parser.parse_args()
     here = pathlib.Path(__file__).resolve().parent.parent
     clis = (
         [c.split("=", 1) for c in args.cli] if args.cli else [["this checkout", str(here / ".venv/bin/shoulder-fmu")]]
     )
+    befores = [c.split("=", 1) for c in args.before]
+    reports = {label: [cli, "report"] for label, cli in clis + befores}  # each version reports its own results
     clis = [(label, [cli, "analyze"]) for label, cli in clis]
     folder = args.folder or pathlib.Path(tempfile.mkdtemp(prefix="long_recording_"))
     folder.mkdir(parents=True, exist_ok=True)
@@ -136,25 +141,35 @@ def main() -> None:
             write_shift(task, frames)
         before = []
         if hours in args.before_hours:
-            before = [(label, [cli, "analyze"]) for label, cli in (c.split("=", 1) for c in args.before)]
+            before = [(label, [cli, "analyze"]) for label, cli in befores]
             before += [(label, [python, "-c", WHOLE]) for label, python in (c.split("=", 1) for c in args.whole)]
         for label, command in before + clis:
-            result = folder / f"result_{hours:g}h_{label.replace(' ', '_')}{args.output_suffix}"
-            seconds, cpu, peak = measure(command, task, result)
+            name = f"{hours:g}h_{label.replace(' ', '_')}"
+            result = folder / f"result_{name}{args.output_suffix}"
+            runs = [("analyze", [*command, str(task), "-o", str(result)])]
+            if label in reports and not args.no_report:
+                runs.append(
+                    ("report", [*reports[label], str(result), "--task", str(task), "-o", str(folder / f"{name}.pdf")])
+                )
+            for what, argv in runs:
+                seconds, cpu, peak = measure(argv)
+                rows.append((hours, label, what, frames, seconds, cpu, peak))
+                print(
+                    f"{hours:g} h ({frames:,} frames), {label}, {what}: {seconds:.1f} s ({cpu:.1f} s CPU), "
+                    f"{seconds / hours:.1f} s per hour, {frames / seconds:,.0f} frames/s, peak memory {peak:,.0f} MiB",
+                    flush=True,
+                )
             result.unlink()
-            rows.append((hours, label, frames, seconds, cpu, peak))
-            print(
-                f"{hours:g} h ({frames:,} frames), {label}: {seconds:.1f} s ({cpu:.1f} s CPU), {seconds / hours:.1f} s "
-                f"per hour, {frames / seconds:,.0f} frames/s, peak memory {peak:,.0f} MiB",
-                flush=True,
-            )
     print(f"load average at the end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
-    print("\n| recording | shoulder-fmu | wall time | CPU time | wall per hour of recording | frames/s | peak memory |")
-    print("|---|---|---|---|---|---|---|")
-    for hours, label, frames, seconds, cpu, peak in rows:
+    print(
+        "\n| recording | shoulder-fmu | command | wall time | CPU time | wall per hour of recording | frames/s | "
+        "peak memory |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    for hours, label, what, frames, seconds, cpu, peak in rows:
         print(
-            f"| {hours:g} h, {frames:,} frames | {label} | {seconds:.1f} s | {cpu:.1f} s | {seconds / hours:.1f} s | "
-            f"{frames / seconds:,.0f} | {peak:,.0f} MiB |"
+            f"| {hours:g} h, {frames:,} frames | {label} | {what} | {seconds:.1f} s | {cpu:.1f} s | "
+            f"{seconds / hours:.1f} s | {frames / seconds:,.0f} | {peak:,.0f} MiB |"
         )
 
 
