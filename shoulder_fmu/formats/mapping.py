@@ -46,12 +46,12 @@ class Mapping:
     def apply(self, table: pd.DataFrame, source: str, side: str | None = None) -> TaskFile:
         """Task from a table of joint angles in degrees (columns named as the sources; ``time_s``; task load
         columns such as ``hand_force_z_N`` pass through)."""
-        task = self.task_columns(table, source, side)
+        task = self.task_table(table, source, side)
         if task.empty:
             raise InputError("no frames found: expected at least one posture", source=source)
         return TaskFile(validate_task(task, source=source), notes=[self.note])
 
-    def task_columns(self, table: pd.DataFrame, source: str, side: str | None = None) -> pd.DataFrame:
+    def task_table(self, table: pd.DataFrame, source: str, side: str | None = None) -> pd.DataFrame:
         """``apply``'s task table, not validated yet (a part of a long table at a time: ``task.validate_chunks``)."""
         side = side or "right"
         missing = sorted(self.sources(side) - set(table.columns))

@@ -164,7 +164,7 @@ def open_mot_task(path: str | pathlib.Path, side: str | None = None, mapping=Non
     """``read_mot_task`` a part at a time (docs/streaming.md)."""
     header, names_line, parts, frames = read_storage_parts(path)
     if mapping is not None:
-        tasks = (mapping.task_columns(part, str(path), side) for part in parts)
+        tasks = (mapping.task_table(part, str(path), side) for part in parts)
         return TaskParts(tasks, frames, names_line, notes=[mapping.note])
     tasks = (task_columns(_task_inputs(part, header, str(path)), side) for part in parts)
     return TaskParts(tasks, frames, names_line)
