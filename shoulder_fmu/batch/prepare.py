@@ -23,8 +23,7 @@ from shoulder_fmu.subject import Subject
 from shoulder_fmu.task import PART_ROWS, TIME_COLUMN, ValidatedTask, validate_chunks
 
 #: The longest task a Dask cluster's workers get whole, when they do not see its file (docs/batch.md). ESTIMATE:
-#: 1 h at 100 Hz; the whole task's inputs and each run's results then take about 1.5-2 GB on the client and on
-#: a worker (the whole-recording path of `analyze` peaked at 1.4-2.0 GB for 1 h, docs/benchmarks.md s. 5).
+#: 1 h at 100 Hz, which takes 1.2 GB on the client and 2.2 GB on a worker sent whole (benchmarks/dask_long_task.py).
 WHOLE_TASK_FRAMES = 360_000
 
 
