@@ -22,6 +22,8 @@ double sm_dislocation_ratio(int direction) {
     return direction >= 0 && direction < SM_NSTABILITY ? DISLOCATION_RATIO[direction] : 0.0;
 }
 
+#define SOLUTION_MOVED 1e-7 /* of the largest unknown: a solution that changed less did not move */
+
 enum { ROW_ELBOW = 0, ROW_ARM = 1, ROW_SCAPULA = 7, ROW_CLAVICLE = 13, ROW_STABILITY = 19 };
 
 static int on_arm(int body) { return body == SM_BODY_HUMERUS || body == SM_BODY_FOREARM || body == SM_BODY_HAND; }
@@ -138,12 +140,18 @@ void sm_solve_forces(const sm_model* m, sm_data* d) {
     sm_ipm_settings settings;
     sm_ipm_default_settings(&settings);
     /* from the previous frame's solution and the bound multipliers kept in the workspace; when the frame before
-     * converged too, the guess goes on from the previous solution as it changed from the one before (forces change
-     * smoothly in a motion; a held posture gets its solution): 4.53 -> 4.17 iterations a frame on the long
-     * recording's moving arm (docs/solver.md) */
+     * converged too and the solution moved (beyond the solver's tolerance: a held posture's solves differ only in
+     * their rounding, and from its own solution a repeated problem takes no iteration), the guess goes on from the
+     * previous solution as it changed from the one before (forces change smoothly in a motion): 4.53 -> 4.17
+     * iterations a frame on the long recording's moving arm (docs/solver.md) */
     settings.warm_start = d->have_solution ? 2 : 0;
-    double x[SM_NX];
-    const int extrapolate = d->have_solution && d->had_solution;
+    double x[SM_NX], moved = 0.0, size = 0.0;
+    for (int j = 0; j < SM_NX; j++) {
+        const double step = fabs(d->x[j] - d->x_before[j]), value = fabs(d->x[j]);
+        if (step > moved) moved = step;
+        if (value > size) size = value;
+    }
+    const int extrapolate = d->have_solution && d->had_solution && moved > SOLUTION_MOVED * size;
     for (int j = 0; j < SM_NX; j++) x[j] = extrapolate ? 2.0 * d->x[j] - d->x_before[j] : d->x[j];
     sm_assemble(m, d);
     int status = sm_ipm_solve(&d->ipm, &settings, SM_NX, SM_NEQ, d->A, d->b, d->cost, d->lo, d->hi, x, &d->ipm_info);
