@@ -168,7 +168,8 @@ def table_rows(text: str) -> dict[str, list[str]]:
 def test_the_report_of_a_result_file_in_many_row_groups_prints_the_whole_tables_numbers(tmp_path, monkeypatch):
     """A static 2,400-frame task at uneven times (4-30 ms apart), judged as sustained work: the report of its result
     file (row groups of 997 rows, read in parts of 640) prints each muscle's peak, its time, median and 90 % level
-    and flag, and the findings' extremes, as numpy computes them on the whole table."""
+    and flag, and the findings' extremes, as numpy computes them on the whole table; so does the same result as a
+    CSV file (read in parts of 640 lines)."""
     n = 2400
     rng = np.random.default_rng(5)
     time = np.cumsum(rng.uniform(0.004, 0.03, n))
@@ -233,7 +234,14 @@ def test_the_report_of_a_result_file_in_many_row_groups_prints_the_whole_tables_
         if len(beyond)
         else "Every frame is within the worker's muscle capacity." in words
     )
-    # and the report of the whole table in memory says the same
+    # the same result as CSV, read in parts by pandas, and the whole table in memory say the same
+    result.to_csv(tmp_path / "result.csv", index=False)
+    command[1] = str(tmp_path / "result.csv")
+    assert main([*command, "-o", str(tmp_path / "csv.pdf"), *options]) == 0
+    as_csv = subprocess.run(
+        ["pdftotext", "-layout", str(tmp_path / "csv.pdf"), "-"], check=True, capture_output=True, text=True
+    ).stdout
+    assert as_csv == text
     report.build_report(
         task,
         result,
