@@ -572,9 +572,10 @@ def test_dask_workers_that_do_not_see_a_long_tasks_files_get_it_whole_or_it_fail
 
 
 def test_a_worker_sees_the_clients_files_by_their_size_ends_and_a_marker(tmp_path):
-    """``SharedFiles.missing``: '' for the files and the folder the client saw; the task file missing, unreadable,
-    changed at its end or longer, the mapping file changed, and the output folder without the client's marker,
-    each named. The fingerprint is the sha256 of the file (a short one) or of its first and last MiB."""
+    """``SharedFiles.missing``: '' for the files and the folder the client saw; the task file changed inside (found
+    by the content's digest only), missing, unreadable, changed at its end or longer, the mapping file changed,
+    and the output folder without the client's marker, each named. The fingerprint is the sha256 of the file (a
+    short one) or of its first and last MiB."""
     import hashlib
 
     from shoulder_fmu.batch import TaskSpec, worker
@@ -588,9 +589,19 @@ def test_a_worker_sees_the_clients_files_by_their_size_ends_and_a_marker(tmp_pat
     assert worker.file_fingerprint(long) == (3 << 20, hashlib.sha256(data[: 1 << 20] + data[-(1 << 20) :]).hexdigest())
 
     (tmp_path / ".marker").write_text("token")
-    files = tuple((str(f), *worker.file_fingerprint(f)) for f in (long, short))  # a task file, a mapping file
+    assert worker.file_content_digest(long) == hashlib.sha256(data).hexdigest()
+    files = tuple(  # a task file, a mapping file
+        (str(f), *worker.file_fingerprint(f), worker.file_content_digest(f)) for f in (long, short)
+    )
     seen = worker.SharedFiles(files, str(tmp_path), ".marker", "token")
-    assert seen.missing() == ""
+    assert seen.missing() == "" and seen.missing(content=True) == ""
+    inside = bytearray(data)
+    inside[3 << 19] ^= 1  # a bit in the middle, 1.5 MiB from either end
+    long.write_bytes(inside)
+    assert seen.missing() == ""  # the size and the ends: the question to every worker, quick
+    assert seen.missing(content=True) == (
+        f"sees another file at {long} (the client's size and first and last MiB, other bytes between)"
+    )
     long.write_bytes(data[:-1] + b"x" if data[-1:] != b"x" else data[:-1] + b"y")
     assert seen.missing() == f"sees another file at {long} (3,145,728 bytes; the client's: 3,145,728 bytes)"
     long.write_bytes(data + b"more")
@@ -609,6 +620,10 @@ def test_a_worker_sees_the_clients_files_by_their_size_ends_and_a_marker(tmp_pat
     (tmp_path / ".marker").write_text("another client's token")
     assert seen.missing() == f"does not see the client's output folder {tmp_path}"
     with pytest.raises(BatchError, match=r"the Dask worker \S+:\d+ does not see the client's output folder"):
+        worker.run_streamed(TaskSpec("long", long), Options(), [], "parquet", [], tmp_path, seen)
+    (tmp_path / ".marker").write_text("token")
+    long.write_bytes(inside)
+    with pytest.raises(BatchError, match="other bytes between"):  # before it reads, a worker compares all of it
         worker.run_streamed(TaskSpec("long", long), Options(), [], "parquet", [], tmp_path, seen)
 
 

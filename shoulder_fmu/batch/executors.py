@@ -14,7 +14,7 @@ import shutil
 import tempfile
 
 import shoulder_fmu
-from shoulder_fmu.batch.worker import SharedFiles, file_fingerprint, worker_version
+from shoulder_fmu.batch.worker import SharedFiles, file_content_digest, file_fingerprint, worker_version
 from shoulder_fmu.errors import BatchError
 
 #: What the forkserver imports once, so that each worker forked from it starts with them (~0.7 s of imports).
@@ -153,7 +153,8 @@ class DaskExecutor:
             self._marker.parent.mkdir(parents=True, exist_ok=True)
             self._marker.write_text(self._token)
         marker = (self._marker.name, self._token) if folder else ("", "")
-        files = SharedFiles(tuple((os.path.abspath(p), *file_fingerprint(p)) for p in paths), folder, *marker)
+        seen = tuple((os.path.abspath(p), *file_fingerprint(p), file_content_digest(p)) for p in paths)
+        files = SharedFiles(seen, folder, *marker)
         unseen = sorted((worker, why) for worker, why in self.client.run(files.missing).items() if why)
         if not unseen:
             return files, ""

@@ -54,29 +54,40 @@ def file_fingerprint(path: str | pathlib.Path) -> tuple[int, str]:
     return size, digest.hexdigest()
 
 
+def file_content_digest(path: str | pathlib.Path) -> str:
+    """The sha256 of the whole file."""
+    with open(path, "rb") as file:
+        return hashlib.file_digest(file, "sha256").hexdigest()
+
+
 @dataclasses.dataclass(frozen=True)
 class SharedFiles:
     """What a Dask worker must see as the client does to read a long task file itself and write its results
-    (docs/batch.md): the ``files`` it reads, (absolute path, size, digest) as the client saw them
-    (``file_fingerprint``; the task file, then its joint mapping file if any) and, when results are written, the
-    ``output`` folder (absolute), in which the client put a file named ``marker`` that holds ``token``."""
+    (docs/batch.md): the ``files`` it reads, (absolute path, size, digest of the ends, digest of the content) as the
+    client saw them (``file_fingerprint``, ``file_content_digest``; the task file, then its joint mapping file if
+    any) and, when results are written, the ``output`` folder (absolute), in which the client put a file named
+    ``marker`` that holds ``token``."""
 
-    files: tuple[tuple[str, int, str], ...]
+    files: tuple[tuple[str, int, str, str], ...]
     output: str = ""
     marker: str = ""
     token: str = ""
 
-    def missing(self) -> str:
-        """Why this process does not see the client's files: '' when it does, else what it sees instead."""
-        for path, size, digest in self.files:
+    def missing(self, content: bool = False) -> str:
+        """Why this process does not see the client's files: '' when it does, else what it sees instead. The size
+        and the ends of each file are compared (quick: what the client asks every worker); with ``content`` its
+        whole content too (what a worker checks before it reads)."""
+        for path, size, ends, whole in self.files:
             if not os.path.isfile(path):  # not opened: a pipe there would block
                 return f"does not see the file {path} (no file there)"
             try:
                 seen = file_fingerprint(path)
             except OSError as exc:
                 return f"cannot read the file {path} ({exc.strerror or exc})"
-            if seen != (size, digest):
+            if seen != (size, ends):
                 return f"sees another file at {path} ({seen[0]:,} bytes; the client's: {size:,} bytes)"
+            if content and file_content_digest(path) != whole:
+                return f"sees another file at {path} (the client's size and first and last MiB, other bytes between)"
         if self.output:
             try:
                 token = (pathlib.Path(self.output) / self.marker).read_text()
@@ -161,13 +172,13 @@ def run_streamed(
     outcomes, process = [], f"{socket.gethostname()}:{os.getpid()}"
     task_file, mapping = spec.path, spec.mapping
     if shared is not None:
-        unseen = shared.missing()
+        unseen = shared.missing(content=True)
         if unseen:  # raised: Dask tries the chunk again, perhaps on another worker
             raise BatchError(
                 f"the Dask worker {process} {unseen}: it reads a long task itself, from a filesystem every "
                 "worker sees at the same path"
             )
-        files = [pathlib.Path(file) for file, _, _ in shared.files]  # the task's, then its mapping's
+        files = [pathlib.Path(file) for file, *_ in shared.files]  # the task's, then its mapping's
         task_file, mapping = files[0], files[1] if mapping else None
         output = pathlib.Path(shared.output) if shared.output else output
     for i, run in enumerate(runs):
