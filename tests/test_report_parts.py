@@ -18,6 +18,7 @@ from shoulder_fmu import _native as nat
 from shoulder_fmu import report
 from shoulder_fmu import task as task_module
 from shoulder_fmu.cli import main
+from shoulder_fmu.errors import InputError
 from shoulder_fmu.report import charts, summary
 from shoulder_fmu.report.result import ResultParts, summarise
 
@@ -99,6 +100,20 @@ def test_a_result_in_parts_gives_the_numbers_of_the_whole_table(n, sizes):
     gh = np.linalg.norm(result[["gh_force_x_N", "gh_force_y_N", "gh_force_z_N"]].to_numpy(), axis=1)
     assert stats.largest_gh_force_N == gh.max() and stats.margin_high == margin.max()
     assert stats.rows == n and np.array_equal(stats.lines[ACTIVATIONS[0],][1], pct[:, 0])  # short: every point
+
+
+def test_a_result_at_other_times_is_refused_naming_the_rows():
+    result = synthetic_result(300)
+    time = result["time_s"].to_numpy()
+    held = result.assign(time_s=0.0)  # no frame would weigh anything
+    with pytest.raises(InputError, match="300 result rows for 300 task frames, or different times"):
+        summarise(parts_of(held, [64]), time, summary.TaskAxis("time", time))
+    with pytest.raises(InputError, match="299 result rows for 300 task frames"):
+        summarise(parts_of(result.iloc[:299], [64]), time, summary.TaskAxis("time", time))
+    bad = result.copy()
+    bad.loc[130, "gh_force_N"] = np.inf
+    with pytest.raises(InputError, match="parts row 130, field gh_force_N: NaN or infinite"):
+        summarise(parts_of(bad, [64]), time, summary.TaskAxis("time", time))
 
 
 def test_the_time_levels_weigh_each_frame_by_its_share_of_the_time():

@@ -227,14 +227,14 @@ def summarise(
             margin_high = max(margin_high, float(part["gh_stability_margin"].max()))
     if rows == 0:
         raise InputError("the result table has no rows: expected at least one frame", source=source)
-    if levels is not None:
-        levels.next_pass()
     if rows != len(task_time) or not same_times:
         raise InputError(
             f"{rows} result rows for {len(task_time)} task frames, or different times: expected the result of this "
             "task",
             source=source,
         )
+    if levels is not None:
+        levels.next_pass()  # once the times are known to increase: every frame weighs something
     critical_at = critical_frame(best, critical)
     shown = critical_at[0] if frame is None else check_frame(frame, rows)
 
