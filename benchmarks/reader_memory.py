@@ -1,6 +1,7 @@
 """Memory per frame of the readers a long recording goes through (issue 18, docs/streaming.md "Read whole"): TRC
-and C3D marker files and an OpenSim .mot of joint coordinates through the shipped joint mapping, read whole
-(``read_task_any``) and, for the .mot, a part at a time (``open_task``, every part validated).
+and C3D marker files, a Process Simulate joint-angle table ("ps": the coordinates below in radians) and an OpenSim
+.mot of joint coordinates through the shipped joint mapping, read whole (``read_task_any``) and, for the .mot, a
+part at a time (``open_task``, every part validated).
 
     .venv/bin/python benchmarks/reader_memory.py --frames 20000 60000
 
@@ -24,7 +25,7 @@ import time
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 TRIAL = REPO / "data" / "motion" / "pyomeca_box_handling" / "markers.trc"
-READS = ("trc whole", "c3d whole", "mot whole", "mot in parts")
+READS = ("trc whole", "c3d whole", "ps whole", "mot whole", "mot in parts")
 
 
 def write_files(folder: pathlib.Path, frames: int) -> None:
@@ -48,6 +49,9 @@ def write_files(folder: pathlib.Path, frames: int) -> None:
     with TableWriter(folder / f"{frames}.mot") as out:
         for start in range(0, frames, 100_000):
             out.write(coordinates.iloc[start : start + 100_000])
+    joint_angles = coordinates.rename(columns={s: f"{s}_rad" for s in sources})  # Process Simulate: radians
+    joint_angles[[f"{s}_rad" for s in sources]] = np.radians(joint_angles[[f"{s}_rad" for s in sources]])
+    joint_angles.to_csv(folder / f"{frames}.ps", index=False, float_format="%.9g")
 
 
 def measure(folder: pathlib.Path, frames: int, read: str) -> None:
@@ -58,11 +62,11 @@ def measure(folder: pathlib.Path, frames: int, read: str) -> None:
 
     kind, how = read.split(" ", 1)
     path = folder / f"{frames}.{kind}"
-    mapping = DEFAULT_MAPPING if kind == "mot" else None
+    mapping = DEFAULT_MAPPING if kind in ("mot", "ps") else None
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     start = time.perf_counter()
     if how == "whole":
-        count = len(read_task_any(path, mapping=mapping).task)
+        count = len(read_task_any(path, "process-simulate" if kind == "ps" else None, mapping=mapping).task)
     else:
         parts = open_task(path, mapping=mapping)
         count = sum(len(part) for part in validate_chunks(parts, str(path), parts.header_lines))
