@@ -213,6 +213,23 @@ static int choose_pivot(const sm_ipm_work* w, int k, double largest, int* row, i
     return 1;
 }
 
+/* The last elimination's pivot of step k when it still qualifies: problems of one model frame after frame
+ * have the same nonzeros, so its choice is the Markowitz choice again; a pivot at least PIVOT_THRESHOLD of its
+ * column's largest entry, in a column at least that share of the largest free entry (so above the rank's
+ * tolerance), is one choose_pivot could take. Scans one column instead of all that are left. */
+static int last_pivot(const sm_ipm_work* w, int k, double largest, int* row, int* col) {
+    if (k >= w->npivot) return 0;
+    const int i = w->pivot_row[k], c = w->pivot_col[k];
+    if (i < k || i >= w->m || c < k || c >= w->nf) return 0;
+    const double a = fabs(w->Qf[c][i]);
+    double col_max = 0.0;
+    for (int q = k; q < w->m; q++) col_max = max2(col_max, fabs(w->Qf[c][q]));
+    if (!(a >= PIVOT_THRESHOLD * col_max && col_max >= PIVOT_THRESHOLD * largest)) return 0;
+    *row = i;
+    *col = c;
+    return 1;
+}
+
 /* Gaussian elimination of the free columns (Qf[c], length m); returns their rank kf. Leaves the pivot rows'
  * free entries in Uf (upper triangular, kf x nf), step k's multipliers in Qf[k][k+1..m) and the row swapped into
  * place k in free_row[k]; the rows without free variables are moved to the top of Abar. */
@@ -221,7 +238,9 @@ static int eliminate_free_columns(sm_ipm_work* w) {
     double largest = 0.0;
     for (int c = 0; c < nf; c++) largest = max2(largest, norm_inf(w->Qf[c], m));
     int k = 0, row = 0, col = 0;
-    for (; k < nf && k < m && choose_pivot(w, k, largest, &row, &col); k++) {
+    for (; k < nf && k < m && (last_pivot(w, k, largest, &row, &col) || choose_pivot(w, k, largest, &row, &col)); k++) {
+        w->pivot_row[k] = row;
+        w->pivot_col[k] = col;
         if (col != k) {
             double t[SM_IPM_M];
             memcpy(t, w->Qf[k], sizeof t);
@@ -256,6 +275,7 @@ static int eliminate_free_columns(sm_ipm_work* w) {
             w->bbar[i] -= l * w->bbar[k];
         }
     }
+    w->npivot = k;
     /* the rows below the pivot rows are the equalities on the bounded variables: moved to the top */
     memmove(w->Abar[0], w->Abar[k], (size_t)(m - k) * sizeof w->Abar[0]);
     memmove(w->bbar, w->bbar + k, (size_t)(m - k) * sizeof w->bbar[0]);

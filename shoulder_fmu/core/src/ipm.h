@@ -14,18 +14,19 @@
 #define SM_IPM_M SM_IPM_MAXM
 
 struct sm_ipm_work {
-    int n, m;                        /* sizes of the caller's problem */
-    int nb;                          /* bounded variables: the unknowns of the interior-point iterations */
-    int nf, kf;                      /* free variables, and how many of them are determined (rank of their columns) */
-    int r;                           /* independent equalities left on the bounded variables */
-    int nbounds;                     /* finite bounds of the bounded variables (complementarity pairs) */
-    int kind[SM_IPM_N];              /* SM_IPM_FIXED / FREE / BOUNDED, per caller variable */
-    int bounded[SM_IPM_N];           /* reduced index -> caller index */
-    int free_var[SM_IPM_N];          /* free variables in pivot order -> caller index */
-    double row_scale[SM_IPM_M];      /* 1 / |row i of A| */
-    double Qf[SM_IPM_N][SM_IPM_M];   /* free columns, then step k's multipliers in Qf[k][k+1..m) (first kf) */
-    double Uf[SM_IPM_M][SM_IPM_N];   /* the pivot rows' free entries, upper triangular, kf x nf */
-    int free_row[SM_IPM_M];          /* step k swapped rows k and free_row[k] before its elimination */
+    int n, m;                      /* sizes of the caller's problem */
+    int nb;                        /* bounded variables: the unknowns of the interior-point iterations */
+    int nf, kf;                    /* free variables, and how many of them are determined (rank of their columns) */
+    int r;                         /* independent equalities left on the bounded variables */
+    int nbounds;                   /* finite bounds of the bounded variables (complementarity pairs) */
+    int kind[SM_IPM_N];            /* SM_IPM_FIXED / FREE / BOUNDED, per caller variable */
+    int bounded[SM_IPM_N];         /* reduced index -> caller index */
+    int free_var[SM_IPM_N];        /* free variables in pivot order -> caller index */
+    double row_scale[SM_IPM_M];    /* 1 / |row i of A| */
+    double Qf[SM_IPM_N][SM_IPM_M]; /* free columns, then step k's multipliers in Qf[k][k+1..m) (first kf) */
+    double Uf[SM_IPM_M][SM_IPM_N]; /* the pivot rows' free entries, upper triangular, kf x nf */
+    int free_row[SM_IPM_M];        /* step k swapped rows k and free_row[k] before its elimination */
+    int pivot_row[SM_IPM_M], pivot_col[SM_IPM_M], npivot; /* the last elimination's pivots (positions at each step) */
     double Abar[SM_IPM_M][SM_IPM_N]; /* r x nb equalities on the bounded variables, orthonormal rows */
     double bbar[SM_IPM_M];
     /* the reduced problem in scaled units: x = x_caller / tau, objective = kappa * caller objective */
