@@ -20,6 +20,7 @@ import pathlib
 
 import numpy as np
 
+from shoulder_fmu import _native as nat
 from shoulder_fmu.authoring.osim import Model, Transform
 from shoulder_fmu.kinematics import axis_rotation
 
@@ -573,47 +574,7 @@ def build_muscles(
                 "(order of magnitude of a strap or neck muscle)",
             )
         )
-    spec_order = [
-        "biceps_1",
-        "biceps_2",
-        "brachialis",
-        "brachioradialis",
-        "triceps_1",
-        "triceps_2",
-        "triceps_3",
-        "teres_major",
-        "subscapularis_1",
-        "subscapularis_2",
-        "subscapularis_3",
-        "teres_minor",
-        "infraspinatus_1",
-        "infraspinatus_2",
-        "supraspinatus",
-        "middle_deltoid",
-        "anterior_deltoid",
-        "posterior_deltoid",
-        "coracobrachialis",
-        "upper_latissimus_dorsi",
-        "lower_latissimus_dorsi",
-        "pectoralis_major_1",
-        "pectoralis_major_2",
-        "trapezius_1",
-        "trapezius_2",
-        "trapezius_3",
-        "trapezius_4",
-        "pectoralis_minor",
-        "levator_scapulae",
-        "rhomboid_minor",
-        "rhomboid_major",
-        "upper_serratus_anterior",
-        "middle_serratus_anterior",
-        "lower_serratus_anterior",
-        "sternohyoid",
-        "omohyoid",
-        "subclavius",
-        "sternocleidomastoid",
-    ]
-    assert [e.name for e in elements] == spec_order, "the element order must be the result table's"
+    assert [e.name for e in elements] == list(nat.MUSCLES), "the element order must be the core's (SM_MUSCLE_TABLE)"
     return elements, obstacles
 
 
