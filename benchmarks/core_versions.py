@@ -21,6 +21,8 @@ import subprocess
 import sys
 import tempfile
 
+import profile_core
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 FRAMES = {"shift": 3000, "reach": 3000, "random": 1000}
 
@@ -39,14 +41,6 @@ def core_of(version: str, folder: pathlib.Path) -> pathlib.Path:
     target.mkdir()
     subprocess.run(["tar", "-x", "-C", str(target)], input=archive.stdout, check=True)
     return target / "shoulder_fmu" / "core"
-
-
-def build(core: pathlib.Path, exe: pathlib.Path) -> None:
-    sources = sorted(str(p) for p in (core / "src").glob("*.c"))
-    flags = ["-std=c99", "-O3", "-fno-semantic-interposition", f"-I{core / 'include'}", f"-I{core / 'src'}"]
-    subprocess.run(
-        ["cc", *flags, *sources, str(ROOT / "benchmarks" / "profile_frames.c"), "-o", str(exe), "-lm"], check=True
-    )
 
 
 def cpu_seconds(command: list[str]) -> float:
@@ -69,9 +63,9 @@ def main() -> None:
         folder = pathlib.Path(scratch)
         exes = []
         for k, version in enumerate((args.first, args.second)):
-            exe = folder / f"frames_{k}"
-            build(core_of(version, folder), exe)
-            exes.append(exe)
+            built = folder / f"build_{k}"
+            built.mkdir()
+            exes.append(profile_core.build(profile_core.PACKAGE_FLAGS, built, core_of(version, folder)))
         print(f"{args.first} against {args.second}, {args.pairs} alternating pairs, CPU seconds of each run")
         for motion in args.motions:
             times, ratios = ([], []), []

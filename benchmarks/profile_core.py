@@ -21,6 +21,7 @@ import tempfile
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 CORE = ROOT / "shoulder_fmu" / "core"
+PACKAGE_FLAGS = "-O3 -fno-semantic-interposition"  # the package's build (CMakeLists.txt)
 MOTIONS = {
     "random": "random static postures",
     "reach": "frames of a static reach",
@@ -28,9 +29,10 @@ MOTIONS = {
 }
 
 
-def build(flags: str, folder: pathlib.Path) -> pathlib.Path:
+def build(flags: str, folder: pathlib.Path, core: pathlib.Path = CORE) -> pathlib.Path:
+    """profile_frames.c built against a core folder (include/, src/; default this checkout's) into folder."""
     exe = folder / "profile_frames"
-    sources = sorted(str(p) for p in (CORE / "src").glob("*.c"))
+    sources = sorted(str(p) for p in (core / "src").glob("*.c"))
     subprocess.run(
         [
             "cc",
@@ -41,8 +43,8 @@ def build(flags: str, folder: pathlib.Path) -> pathlib.Path:
             "-pedantic",
             "-g",
             *flags.split(),
-            f"-I{CORE / 'include'}",
-            f"-I{CORE / 'src'}",
+            f"-I{core / 'include'}",
+            f"-I{core / 'src'}",
             *sources,
             str(ROOT / "benchmarks" / "profile_frames.c"),
             "-o",
@@ -95,7 +97,7 @@ def main() -> None:
         help="random postures, the reach of fmu_throughput.py (100 frames moving, then held), or the never-still "
         "shift of long_recording.py",
     )
-    parser.add_argument("--flags", default="-O3 -fno-semantic-interposition", help="optimisation flags of the build")
+    parser.add_argument("--flags", default=PACKAGE_FLAGS, help="optimisation flags of the build")
     parser.add_argument("--top", type=int, default=16, help="functions to list")
     args = parser.parse_args()
     for tool in ("cc", "valgrind", "callgrind_annotate"):
