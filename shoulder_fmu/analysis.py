@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 from collections.abc import Iterable, Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
 
 import numpy as np
 import pandas as pd
@@ -177,16 +178,56 @@ def analyze_chunks(
     at a time): the result table a part at a time, in order, one row per frame, with the numbers of the whole
     task (docs/streaming.md); memory holds a part, not the task. One model runs every part, so the solver's warm
     start carries over. Errors name the row in the whole task (the file line with ``header_lines``, as
-    ``validate_task``, which ``ignore_extra_columns`` goes to)."""
+    ``validate_task``, which ``ignore_extra_columns`` goes to).
+
+    The core runs a part in a thread of its own while the next part is read and checked and the last one's
+    results are used (the native call releases the GIL): on two cores a long recording takes the core's time
+    alone. When a later part cannot be read, the part in the core is still given before the error."""
     stream = model = None
     done = 0
-    for part in itertools.chain(validate_chunks(chunks, source, header_lines, ignore_extra_columns), [None]):
-        if stream is None:  # the first part: the task's side, the model
-            options = with_task_side(options or Options(), part)
-            stream, model = InputStream(options), ShoulderModel(subject, options)
-        time, x = stream.push(part) if part is not None else stream.finish()
-        if len(x):
-            out, status = model.run(x)
-            raise_for_bad_frames(model, x, status, source, done)
-            done += len(x)
-            yield result_table(time, out * _FACTORS)
+    core = ThreadPoolExecutor(max_workers=1, thread_name_prefix="shoulder-fmu-core")
+    running = None  # the part in the core
+    try:
+        for part in itertools.chain(validate_chunks(chunks, source, header_lines, ignore_extra_columns), [None]):
+            if stream is None:  # the first part: the task's side, the model
+                options = with_task_side(options or Options(), part)
+                stream, model = InputStream(options), ShoulderModel(subject, options)
+            time, x = stream.push(part) if part is not None else stream.finish()
+            if len(x):
+                previous, running = running, None
+                outputs = previous.outputs() if previous is not None else None  # raises for a discarded frame
+                running = _CorePart(core.submit(model.run, x), model, time, x, done, source)
+                done += len(x)
+                if previous is not None:
+                    yield result_table(previous.time, outputs)
+        if running is not None:
+            last, running = running, None
+            yield result_table(last.time, last.outputs())
+    except (Exception, KeyboardInterrupt):
+        # an error reading a later part (or Ctrl-C): the frames the core has are given first, so that the caller
+        # keeps every frame before the error, as when the parts ran one after the other
+        if running is not None:
+            last, running = running, None
+            yield result_table(last.time, last.outputs())
+        raise
+    finally:
+        core.shutdown(cancel_futures=True)
+
+
+@dataclasses.dataclass
+class _CorePart:
+    """A part in the core: the future of ``model.run`` and what its results are checked and labelled with."""
+
+    future: Future
+    model: ShoulderModel
+    time: np.ndarray
+    x: np.ndarray
+    first_row: int
+    source: str
+
+    def outputs(self) -> np.ndarray:
+        """The part's outputs in the result table's units, once the core is done; InputError naming the first
+        discarded frame."""
+        out, status = self.future.result()
+        raise_for_bad_frames(self.model, self.x, status, self.source, self.first_row)
+        return out * _FACTORS

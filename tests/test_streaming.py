@@ -211,6 +211,23 @@ def test_errors_in_a_later_part_name_the_row_of_the_whole_task():
         list(analyze_chunks([task.iloc[p] for p in in_parts(len(task), [500])], sf.Subject.percentile("50M")))
 
 
+def test_the_part_in_the_core_when_a_later_part_cannot_be_read_is_given_before_the_error():
+    """The core runs a part in its own thread while the next is read: when the fourth part's reading fails,
+    the three before it are still given, with the numbers of a run of those frames alone."""
+    task, options = fast_task(2000), sf.Options(dynamics=False)
+
+    def parts():
+        yield from (task.iloc[p] for p in in_parts(1500, [500]))
+        raise sf.InputError("not a finite number", source="task.csv, line 1502")
+
+    given = []
+    with pytest.raises(sf.InputError, match="line 1502"):
+        given.extend(analyze_chunks(parts(), sf.Subject.percentile("50M"), options))
+    assert [len(part) for part in given] == [500, 500, 500]
+    alone = sf.analyze(task.iloc[:1500], sf.Subject.percentile("50M"), options)
+    pd.testing.assert_frame_equal(pd.concat(given, ignore_index=True), alone)
+
+
 # --------------------------------------------------------------------------------------------------- files
 
 
