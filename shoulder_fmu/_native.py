@@ -133,6 +133,10 @@ sm_data_reset = _declare("sm_data_reset", None, _p)
 sm_data_message = _declare("sm_data_message", ctypes.c_char_p, _p)
 sm_step = _declare("sm_step", ctypes.c_int, _p, _p, _dp, _dp)
 sm_run = _declare("sm_run", ctypes.c_int, _p, _p, ctypes.c_int, _dp, _dp, _ip)
+sm_run_prepare = _declare("sm_run_prepare", ctypes.c_int, _p, _p, ctypes.c_int, _dp, _p)
+sm_run_solve = _declare("sm_run_solve", ctypes.c_int, _p, _p, ctypes.c_int, _p, _dp, _ip)
+#: Bytes per frame that sm_run_prepare hands to sm_run_solve.
+PREPARED_SIZE = _declare("sm_prepared_size", ctypes.c_size_t)()
 sm_frame_problem = _declare("sm_frame_problem", ctypes.c_int, _p, _p, _dp, ctypes.c_int, _dp, _dp, _dp, _dp, _dp)
 sm_frame_solution = _declare(
     "sm_frame_solution", ctypes.c_int, _p, _p, _dp, ctypes.c_int, ctypes.c_int, ctypes.c_int, _dp

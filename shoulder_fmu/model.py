@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import ctypes
 import dataclasses
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pandas as pd
@@ -51,6 +52,10 @@ def _api_value(name: str, si: float):
 def _default(name: str):
     return _api_value(name, CORE_OPTIONS[name]["default"])
 
+
+#: Frames per block of ``ShoulderModel.run``'s two stages: small enough that the two threads start together
+#: (a block is about 15 ms of work) and its hand-over buffer stays small (4 MB).
+STAGE_BLOCK = 256
 
 #: the strength scales the core accepts; batch subject files and population sampling keep within them
 STRENGTH_SCALE_RANGE = (CORE_OPTIONS["strength_scale"]["min"], CORE_OPTIONS["strength_scale"]["max"])
@@ -116,7 +121,9 @@ def check_options(subject: Subject, options: Options | None = None) -> None:
 
 
 class ShoulderModel:
-    """The native model scaled to ``subject`` with ``options``, and one data instance to run it."""
+    """The native model scaled to ``subject`` with ``options``, and its data instances: ``run`` keeps the
+    geometry's warm start in one and the solver's in the other (the core's two stages), the other methods use the
+    second alone."""
 
     def __init__(self, subject: Subject, options: Options | None = None):
         self.subject = subject
@@ -131,14 +138,15 @@ class ShoulderModel:
         ):
             raise _option_error(err.value.decode())
         self._model = handle
-        self._data = ctypes.c_void_p()
-        if nat.sm_data_create(self._model, ctypes.byref(self._data)) != nat.OK:
-            nat.sm_model_free(self._model)
-            raise MemoryError("could not allocate the model data")
+        self._data, self._prepare_data = ctypes.c_void_p(), ctypes.c_void_p()
+        for data in (self._data, self._prepare_data):
+            if nat.sm_data_create(self._model, ctypes.byref(data)) != nat.OK:
+                raise MemoryError("could not allocate the model data")  # __del__ frees what was made
 
     def __del__(self):
-        if getattr(self, "_data", None):
-            nat.sm_data_free(self._data)
+        for data in (getattr(self, "_data", None), getattr(self, "_prepare_data", None)):
+            if data:
+                nat.sm_data_free(data)
         if getattr(self, "_model", None):
             nat.sm_model_free(self._model)
 
@@ -164,6 +172,7 @@ class ShoulderModel:
     def reset(self) -> None:
         """Forget the warm start (the next frame is solved from scratch)."""
         nat.sm_data_reset(self._data)
+        nat.sm_data_reset(self._prepare_data)
 
     def run(self, inputs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Run frames in one native call.
@@ -178,13 +187,44 @@ class ShoulderModel:
         out = np.zeros((len(x), nat.NOUT))
         status = np.zeros(len(x), dtype=np.intc)
         if self.options.solver == "native":
-            nat.sm_run(
-                self._model, self._data, len(x), nat.as_double_ptr(x), nat.as_double_ptr(out), nat.as_int_ptr(status)
-            )
+            self._run_in_stages(x, out, status)
         else:
             for i in range(len(x)):
                 status[i] = self._step_with_reference_solver(x[i], out[i])
         return out, status
+
+    def _run_in_stages(self, x: np.ndarray, out: np.ndarray, status: np.ndarray) -> None:
+        """The core's two stages (sm_run_prepare, sm_run_solve: sm_run's numbers bit for bit) over blocks of
+        STAGE_BLOCK frames, in two threads when there is more than one block: the next block is prepared while
+        this one is solved (the native calls release the GIL). The geometry's warm start is kept in
+        ``_prepare_data``, the solver's in ``_data``."""
+        starts = range(0, len(x), STAGE_BLOCK)
+        buffers = [np.empty(min(len(x), STAGE_BLOCK) * nat.PREPARED_SIZE, np.uint8) for _ in starts[:2]]
+
+        def prepare(k: int) -> None:
+            block = x[starts[k] : starts[k] + STAGE_BLOCK]
+            buffer = buffers[k % 2].ctypes.data_as(ctypes.c_void_p)
+            nat.sm_run_prepare(self._model, self._prepare_data, len(block), nat.as_double_ptr(block), buffer)
+
+        def solve(k: int) -> None:
+            first, n = starts[k], min(STAGE_BLOCK, len(x) - starts[k])
+            buffer = buffers[k % 2].ctypes.data_as(ctypes.c_void_p)
+            nat.sm_run_solve(
+                self._model, self._data, n, buffer, nat.as_double_ptr(out[first:]), nat.as_int_ptr(status[first:])
+            )
+
+        if len(starts) <= 1:
+            for k in range(len(starts)):
+                prepare(k)
+                solve(k)
+            return
+        with ThreadPoolExecutor(max_workers=1, thread_name_prefix="shoulder-fmu-prepare") as ahead:
+            prepared = ahead.submit(prepare, 0)
+            for k in range(len(starts)):
+                prepared.result()
+                if k + 1 < len(starts):  # its buffer was solved in the last round
+                    prepared = ahead.submit(prepare, k + 1)
+                solve(k)
 
     def frame_problem(self, frame_inputs: np.ndarray, relax_capacity: bool = False):
         """The assembled load-sharing problem of one frame (shoulder_fmu.solvers.Problem, SM_X_* unknown order),

@@ -439,6 +439,16 @@ SM_API sm_status sm_step(const sm_model* m, sm_data* d, const sm_input* in, doub
  * receives each frame's status (may be NULL). Returns the worst status. */
 SM_API sm_status sm_run(const sm_model* m, sm_data* d, int n, const sm_input* in, double* out, int* status);
 
+/* sm_run in two stages, so that two threads can run them on consecutive blocks of frames: sm_run_prepare takes
+ * each frame up to its load-sharing problem (input check, kinematics, muscle geometry, external loads; the
+ * geometry's warm start kept in d) and writes sm_prepared_size() bytes per frame to prepared; sm_run_solve
+ * solves those frames (the solver's warm start kept in its d) and writes out and status as sm_run. Every frame
+ * prepared in order, and solved in the same order, gives sm_run's outputs bit for bit, with one instance for
+ * each stage or the same one for both. */
+SM_API size_t sm_prepared_size(void);
+SM_API sm_status sm_run_prepare(const sm_model* m, sm_data* d, int n, const sm_input* in, void* prepared);
+SM_API sm_status sm_run_solve(const sm_model* m, sm_data* d, int n, const void* prepared, double* out, int* status);
+
 /* The same frame in two halves, for solving the load-sharing problem elsewhere (the Python reference backends):
  * sm_frame_problem runs every stage up to the assembly and copies out A (SM_NEQ x SM_NX, row-major), b, the cost
  * weights of sum cost_i x_i^3 and the bounds (relax_capacity = 1: without the muscles' upper bounds);

@@ -323,15 +323,21 @@ static sm_status prepare_frame(const sm_model* m, sm_data* d, const sm_input* in
     return (sm_status)d->status;
 }
 
-static sm_status step(const sm_model* m, sm_data* d, const sm_input* in, double* out, int drawn) {
+/* The rest of a prepared frame: the load sharing and the outputs (only the status for a discarded frame). */
+static sm_status solve_frame(const sm_model* m, sm_data* d, double* out) {
     memset(out, 0, SM_NOUT * sizeof(double));
-    if (prepare_frame(m, d, in, drawn) >= SM_DISCARD) {
+    if (d->status >= SM_DISCARD) {
         out[SM_OUT_FRAME_STATUS] = d->status;
         return (sm_status)d->status;
     }
     sm_solve_forces(m, d);
     sm_write_outputs(m, d, out);
     return (sm_status)d->status;
+}
+
+static sm_status step(const sm_model* m, sm_data* d, const sm_input* in, double* out, int drawn) {
+    prepare_frame(m, d, in, drawn);
+    return solve_frame(m, d, out);
 }
 
 sm_status sm_step(const sm_model* m, sm_data* d, const sm_input* in, double* out) { return step(m, d, in, out, 0); }
@@ -362,6 +368,59 @@ sm_status sm_run(const sm_model* m, sm_data* d, int n, const sm_input* in, doubl
     int worst = SM_OK;
     for (int i = 0; i < n; i++) {
         const sm_status s = sm_step(m, d, &in[i], out + (size_t)i * SM_NOUT);
+        if (status) status[i] = s;
+        if ((int)s > worst) worst = s;
+    }
+    return (sm_status)worst;
+}
+
+/* ---- sm_run in two stages ---------------------------------------------------------------------------------- */
+/* What a prepared frame hands to the load sharing: every sm_data field the first stage writes, less the
+ * geometry's own warm start and working state (strand_warm, obstacle_centre, obstacle_axes) and the drawn paths
+ * (muscle_path, muscle_npath, muscle_wrapped), which the load sharing does not read. */
+// clang-format off
+#define SM_PREPARED_FIELDS(X)                                                                                          \
+    X(in) X(body_R) X(body_p) X(body_omega) X(forearm_attach_R) X(sc) X(ac) X(gh) X(elbow) X(wrist) X(grip)          \
+    X(girdle) X(ribcage_correction) X(muscle_length) X(muscle_point) X(muscle_dir) X(moment_arm) X(muscle_wrench)     \
+    X(ligament_length) X(ligament_point) X(ligament_dir) X(st_point) X(st_normal) X(glenoid_R) X(glenoid_centre)      \
+    X(elbow_axis) X(seg_com) X(seg_acc) X(seg_omega) X(seg_alpha) X(joint_force) X(joint_moment)                      \
+    X(joint_static_force) X(joint_static_moment) X(status) X(message)
+// clang-format on
+#define SM_PREPARED_FIELD_(name) {offsetof(sm_data, name), sizeof(((sm_data*)0)->name)},
+static const struct {
+    size_t offset, size;
+} PREPARED_FIELDS[] = {SM_PREPARED_FIELDS(SM_PREPARED_FIELD_)};
+#undef SM_PREPARED_FIELD_
+enum { NPREPARED_FIELD = sizeof PREPARED_FIELDS / sizeof PREPARED_FIELDS[0] };
+#define SM_PREPARED_SIZE_(name) +sizeof(((sm_data*)0)->name)
+enum { PREPARED_SIZE = 0 SM_PREPARED_FIELDS(SM_PREPARED_SIZE_) };
+#undef SM_PREPARED_SIZE_
+
+size_t sm_prepared_size(void) { return PREPARED_SIZE; }
+
+sm_status sm_run_prepare(const sm_model* m, sm_data* d, int n, const sm_input* in, void* prepared) {
+    int worst = SM_OK;
+    for (int i = 0; i < n; i++) {
+        const sm_status s = prepare_frame(m, d, &in[i], 0);
+        if ((int)s > worst) worst = s;
+        char* to = (char*)prepared + (size_t)i * PREPARED_SIZE;
+        for (int k = 0; k < NPREPARED_FIELD; k++) {
+            memcpy(to, (const char*)d + PREPARED_FIELDS[k].offset, PREPARED_FIELDS[k].size);
+            to += PREPARED_FIELDS[k].size;
+        }
+    }
+    return (sm_status)worst;
+}
+
+sm_status sm_run_solve(const sm_model* m, sm_data* d, int n, const void* prepared, double* out, int* status) {
+    int worst = SM_OK;
+    for (int i = 0; i < n; i++) {
+        const char* from = (const char*)prepared + (size_t)i * PREPARED_SIZE;
+        for (int k = 0; k < NPREPARED_FIELD; k++) {
+            memcpy((char*)d + PREPARED_FIELDS[k].offset, from, PREPARED_FIELDS[k].size);
+            from += PREPARED_FIELDS[k].size;
+        }
+        const sm_status s = solve_frame(m, d, out + (size_t)i * SM_NOUT);
         if (status) status[i] = s;
         if ((int)s > worst) worst = s;
     }
