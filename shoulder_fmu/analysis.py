@@ -138,10 +138,10 @@ def raise_for_bad_frames(
         raise InputError(model.frame_message(x[frame]) + more, source=f"{source} row {first_row + frame}")
 
 
-def run_inputs(x: np.ndarray, subject: Subject, options: Options, source: str = "task") -> np.ndarray:
+def run_inputs(x: np.ndarray, subject: Subject, options: Options, source: str = "task", threads: int = 2) -> np.ndarray:
     """(n, NOUT) outputs in the result table's units (the columns of OUTPUT_COLUMNS) for the native inputs of
-    ``prepare_task``. Raises InputError naming the first discarded frame."""
-    model = ShoulderModel(subject, options)
+    ``prepare_task`` (``threads``: ShoulderModel's). Raises InputError naming the first discarded frame."""
+    model = ShoulderModel(subject, options, threads)
     out, status = model.run(x)
     raise_for_bad_frames(model, x, status, source)
     return out * _FACTORS
@@ -173,12 +173,13 @@ def analyze_chunks(
     source: str = "task",
     header_lines: int | None = None,
     ignore_extra_columns: bool = False,
+    threads: int = 2,
 ) -> Iterator[pd.DataFrame]:
     """``analyze`` for a task that arrives in consecutive parts (task tables, e.g. a long recording read a part
     at a time): the result table a part at a time, in order, one row per frame, with the numbers of the whole
     task (docs/streaming.md); memory holds a part, not the task. One model runs every part, so the solver's warm
     start carries over. Errors name the row in the whole task (the file line with ``header_lines``, as
-    ``validate_task``, which ``ignore_extra_columns`` goes to).
+    ``validate_task``, which ``ignore_extra_columns`` goes to); ``threads``: ShoulderModel's.
 
     The core runs a part in a thread of its own while the next part is read and checked and the last one's
     results are used (the native call releases the GIL): on two cores a long recording takes the core's time
@@ -191,7 +192,7 @@ def analyze_chunks(
         for part in itertools.chain(validate_chunks(chunks, source, header_lines, ignore_extra_columns), [None]):
             if stream is None:  # the first part: the task's side, the model
                 options = with_task_side(options or Options(), part)
-                stream, model = InputStream(options), ShoulderModel(subject, options)
+                stream, model = InputStream(options), ShoulderModel(subject, options, threads)
             time, x = stream.push(part) if part is not None else stream.finish()
             if len(x):
                 previous, running = running, None

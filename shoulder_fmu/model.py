@@ -123,11 +123,16 @@ def check_options(subject: Subject, options: Options | None = None) -> None:
 class ShoulderModel:
     """The native model scaled to ``subject`` with ``options``, and its data instances: ``run`` keeps the
     geometry's warm start in one and the solver's in the other (the core's two stages), the other methods use the
-    second alone."""
+    second alone. ``threads``: 2 runs the two stages in two threads (for a process with a core to spare), 1 in
+    the calling thread (for processes that fill the cores between them, as a batch's workers do: a second thread
+    would only add its hand-over's 10 % of CPU time); the numbers are the same."""
 
-    def __init__(self, subject: Subject, options: Options | None = None):
+    def __init__(self, subject: Subject, options: Options | None = None, threads: int = 2):
+        if threads not in (1, 2):
+            raise ValueError(f"threads must be 1 or 2, got {threads!r}")
         self.subject = subject
         self.options = options or Options()
+        self.threads = threads
         err = ctypes.create_string_buffer(512)
         handle = ctypes.c_void_p()
         if (
@@ -175,7 +180,7 @@ class ShoulderModel:
         nat.sm_data_reset(self._prepare_data)
 
     def run(self, inputs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Run frames in one native call.
+        """Run frames through the core, warm-starting each from the one before (``sm_run``'s numbers).
 
         ``inputs`` is (n, NINPUT_DOUBLES) in SI units: the inputs of ``_native.INPUTS`` (q in rad, then hand force
         N and moment N m), then dq/dt (rad/s) and d2q/dt2 (rad/s^2). Returns (outputs (n, NOUT) in SI units in the
@@ -195,8 +200,8 @@ class ShoulderModel:
 
     def _run_in_stages(self, x: np.ndarray, out: np.ndarray, status: np.ndarray) -> None:
         """The core's two stages (sm_run_prepare, sm_run_solve: sm_run's numbers bit for bit) over blocks of
-        STAGE_BLOCK frames, in two threads when there is more than one block: the next block is prepared while
-        this one is solved (the native calls release the GIL). The geometry's warm start is kept in
+        STAGE_BLOCK frames, in two threads (``threads``) when there is more than one block: the next block is
+        prepared while this one is solved (the native calls release the GIL). The geometry's warm start is kept in
         ``_prepare_data``, the solver's in ``_data``."""
         starts = range(0, len(x), STAGE_BLOCK)
         buffers = [np.empty(min(len(x), STAGE_BLOCK) * nat.PREPARED_SIZE, np.uint8) for _ in starts[:2]]
@@ -213,7 +218,7 @@ class ShoulderModel:
                 self._model, self._data, n, buffer, nat.as_double_ptr(out[first:]), nat.as_int_ptr(status[first:])
             )
 
-        if len(starts) <= 1:
+        if self.threads == 1 or len(starts) <= 1:
             for k in range(len(starts)):
                 prepare(k)
                 solve(k)

@@ -1,5 +1,6 @@
 """ShoulderModel.run through the core's two stages (sm_run_prepare, sm_run_solve) in two threads: the outputs and
-statuses of sm_run on one instance, bit for bit, whatever the blocks, the side, the girdle or the frames' status."""
+statuses of sm_run on one instance, bit for bit, whatever the blocks, the side, the girdle or the frames' status;
+and in one thread (threads=1, the batch's workers) likewise."""
 
 from __future__ import annotations
 
@@ -46,17 +47,22 @@ def motion(n: int, rng: np.random.Generator, jumps: bool) -> np.ndarray:
 
 
 @pytest.mark.parametrize(
-    "side, dynamics, jumps, block",
-    [("right", False, True, 256), ("left", True, False, 64), ("right", True, True, 37)],
+    "side, dynamics, jumps, block, threads",
+    [
+        ("right", False, True, 256, 2),
+        ("left", True, False, 64, 2),
+        ("right", True, True, 37, 2),
+        ("left", True, True, 40, 1),
+    ],
 )
-def test_two_stages_in_two_threads_give_sm_run_bit_for_bit(monkeypatch, side, dynamics, jumps, block):
+def test_two_stages_give_sm_run_bit_for_bit(monkeypatch, side, dynamics, jumps, block, threads):
     monkeypatch.setattr(model_module, "STAGE_BLOCK", block)
     rng = np.random.default_rng(14)
     x = motion(3 * block + 17, rng, jumps)  # a partial last block
     x[block - 1, ELEVATION] = 7.0  # outside the supported range: discarded, at a block's end
     x[block + 3, 2] = np.nan  # an error
     x[-1, ELEVATION] = -7.0  # the last frame's message is the one kept
-    model = ShoulderModel(sf.Subject.percentile("50M"), sf.Options(side=side, dynamics=dynamics))
+    model = ShoulderModel(sf.Subject.percentile("50M"), sf.Options(side=side, dynamics=dynamics), threads)
     out, status = model.run(x)
     expected_out, expected_status, expected_message = sm_run(model, x)
     assert {nat.OK, nat.DISCARD, nat.ERROR} <= set(status) and np.any(out[:, nat.OUTPUT_INDEX["capacity_exceeded"]])

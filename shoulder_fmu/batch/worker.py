@@ -137,7 +137,7 @@ def run_chunk(
         start = time.perf_counter()
         outcome = {"subject": run.id, "status": "ok", "error": "", "summary": None, "process": process}
         try:
-            out = run_inputs(x, run.subject, run.options(options), source)
+            out = run_inputs(x, run.subject, run.options(options), source, threads=1)  # the workers fill the cores
             outcome["summary"] = summarize(out, times)
             if mode == "table":
                 outcome["outputs"] = out
@@ -199,7 +199,13 @@ def run_streamed(
                 writer = TableWriter(path, hidden_temporary(path), durable=True)
             parts = []
             for part in analyze_chunks(
-                read, run.subject, run.options(options), spec.source, read.header_lines, spec.ignore_extra_columns
+                read,
+                run.subject,
+                run.options(options),
+                spec.source,
+                read.header_lines,
+                spec.ignore_extra_columns,
+                threads=1,  # the workers fill the cores
             ):
                 summary = RunSummary.adding(summary, part)
                 if writer is not None:
