@@ -375,15 +375,14 @@ sm_status sm_run(const sm_model* m, sm_data* d, int n, const sm_input* in, doubl
 }
 
 /* ---- sm_run in two stages ---------------------------------------------------------------------------------- */
-/* What a prepared frame hands to the load sharing: every sm_data field the first stage writes, less the
- * geometry's own warm start and working state (strand_warm, obstacle_centre, obstacle_axes) and the drawn paths
- * (muscle_path, muscle_npath, muscle_wrapped), which the load sharing does not read. */
+/* What a prepared frame hands to the load sharing: the sm_data fields that sm_solve_forces and sm_write_outputs
+ * read (the other fields the first stage writes are its own working state: the geometry's warm start, the
+ * paths, lengths and moment arms the wrenches come from, the segments' motion the joint loads come from). A field
+ * missing here would be stale in the second stage's instance: tests/test_core_stages.py compares with sm_run. */
 // clang-format off
 #define SM_PREPARED_FIELDS(X)                                                                                          \
-    X(in) X(body_R) X(body_p) X(body_omega) X(forearm_attach_R) X(sc) X(ac) X(gh) X(elbow) X(wrist) X(grip)          \
-    X(girdle) X(ribcage_correction) X(muscle_length) X(muscle_point) X(muscle_dir) X(moment_arm) X(muscle_wrench)     \
-    X(ligament_length) X(ligament_point) X(ligament_dir) X(st_point) X(st_normal) X(glenoid_R) X(glenoid_centre)      \
-    X(elbow_axis) X(seg_com) X(seg_acc) X(seg_omega) X(seg_alpha) X(joint_force) X(joint_moment)                      \
+    X(body_R) X(sc) X(ac) X(gh) X(elbow) X(wrist) X(grip) X(girdle) X(muscle_wrench) X(ligament_point)                \
+    X(ligament_dir) X(st_point) X(st_normal) X(glenoid_R) X(elbow_axis) X(joint_force) X(joint_moment)                \
     X(joint_static_force) X(joint_static_moment) X(status) X(message)
 // clang-format on
 #define SM_PREPARED_FIELD_(name) {offsetof(sm_data, name), sizeof(((sm_data*)0)->name)},
