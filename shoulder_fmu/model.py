@@ -54,7 +54,7 @@ def _default(name: str):
 
 
 #: Frames per block of ``ShoulderModel.run``'s two stages: small enough that the two threads start together
-#: (a block is about 15 ms of work) and its hand-over buffer stays small (4 MB).
+#: (a block is about 15 ms of work) and its hand-over buffer stays small (2.3 MB).
 STAGE_BLOCK = 256
 
 #: the strength scales the core accepts; batch subject files and population sampling keep within them
@@ -125,7 +125,8 @@ class ShoulderModel:
     geometry's warm start in one and the solver's in the other (the core's two stages), the other methods use the
     second alone. ``threads``: 2 runs the two stages in two threads (for a process with a core to spare), 1 in
     the calling thread (for processes that fill the cores between them, as a batch's workers do: a second thread
-    would only add its hand-over's 10 % of CPU time); the numbers are the same."""
+    would only add CPU time: the two stages take about 10 % more of it in two threads than in one, the same
+    as sm_run in one); the numbers are the same."""
 
     def __init__(self, subject: Subject, options: Options | None = None, threads: int = 2):
         if threads not in (1, 2):
