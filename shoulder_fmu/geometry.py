@@ -12,7 +12,8 @@ Arrays are global (+x right, +y forward, +z up), SI units; for the left side the
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+import itertools
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 import pandas as pd
@@ -97,31 +98,43 @@ def compute(
     needed). With dynamics on (the default) a recording is filtered and differentiated as in ``analyze``, and
     ``body_omega`` holds the segments' angular velocities. Raises InputError naming the first frame the core
     cannot compute."""
+    from shoulder_fmu.task import checked_task
+
     if frames is None:
         task, model, x = prepare(task, subject, options, source)
-        rows = np.arange(len(x))
-    else:
-        task, model, x, rows = _prepare_frames(task, subject, options, source, np.unique(np.asarray(frames, int)))
+        return of_inputs(model, x, task[TIME_COLUMN].to_numpy(), np.arange(len(x)), source)
+    task = checked_task(task, source)
+    frames = np.unique(np.asarray(frames, int))
+    if len(frames) and not 0 <= frames[0] <= frames[-1] < len(task):
+        raise InputError(f"frames {frames[0]}-{frames[-1]}: expected indices below {len(task)}", field="frames")
+    options = with_task_side(options or Options(), task)
+    time, x = frame_inputs([task], options, frames)
+    return of_inputs(ShoulderModel(subject, options), x, time, frames, source)
+
+
+def frame_inputs(parts: Iterable[pd.DataFrame], options: Options, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(times, native inputs) of the ``frames`` (indices, increasing) of a task that comes in consecutive parts
+    (validated task tables): those of the whole task (filtered when dynamics is on, ``analysis.InputStream``),
+    computed at most PART_ROWS frames at a time: a task in memory gives the numbers of the same task read in parts
+    of PART_ROWS, bit for bit."""
+    from shoulder_fmu.task import PART_ROWS
+
+    slices = (part.iloc[s : s + PART_ROWS] for part in parts for s in range(0, len(part), PART_ROWS))
+    stream, kept, done = InputStream(options), [], 0
+    for piece in itertools.chain(slices, [None]):
+        time, x = stream.push(piece) if piece is not None else stream.finish()
+        inside = frames[(frames >= done) & (frames < done + len(x))] - done
+        kept.append((time[inside], x[inside]))
+        done += len(x)
+    return np.concatenate([t for t, _ in kept]), np.concatenate([x for _, x in kept])
+
+
+def of_inputs(model: ShoulderModel, x: np.ndarray, time_s: np.ndarray, rows: np.ndarray, source: str) -> Geometry:
+    """The geometry of the native inputs ``x`` (of the task's frames ``rows``, at ``time_s``) by ``model``;
+    InputError naming the first frame the core cannot compute."""
     _, status, geometry = model.run_geometry(x)
     bad = np.flatnonzero(status >= nat.DISCARD)
     if len(bad):
         first = int(bad[0])
         raise_for_bad_frames(model, x[first:], status[first:], source, int(rows[first]))
-    return Geometry(task[TIME_COLUMN].to_numpy()[rows], geometry)
-
-
-def _prepare_frames(task, subject, options, source, frames: np.ndarray):
-    """``prepare`` for some frames: the native inputs of the whole task computed a part at a time, those of
-    ``frames`` kept."""
-    from shoulder_fmu.task import PART_ROWS, checked_task
-
-    task = checked_task(task, source)
-    if len(frames) and not 0 <= frames[0] <= frames[-1] < len(task):
-        raise InputError(f"frames {frames[0]}-{frames[-1]}: expected indices below {len(task)}", field="frames")
-    options = with_task_side(options or Options(), task)
-    stream, kept, done = InputStream(options), [], 0
-    for start in [*range(0, len(task), PART_ROWS), None]:
-        _, x = stream.push(task.iloc[start : start + PART_ROWS]) if start is not None else stream.finish()
-        kept.append(x[frames[(frames >= done) & (frames < done + len(x))] - done])
-        done += len(x)
-    return task, ShoulderModel(subject, options), np.concatenate(kept), frames
+    return Geometry(time_s, geometry)

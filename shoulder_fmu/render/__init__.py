@@ -39,6 +39,7 @@ __all__ = [
     "VIEWS",
     "colormap_rgb",
     "frame_states",
+    "posed_states",
     "write_png",
 ]
 
@@ -79,7 +80,7 @@ def frame_states(
     ``subject`` and ``options``, the activations and GH force from ``result`` when it has them (a result table
     of the same frames; None: bones and lines of action only). The bones are fitted on the task's first frame."""
     from shoulder_fmu import geometry
-    from shoulder_fmu.model import Options, ShoulderModel
+    from shoulder_fmu.model import Options
     from shoulder_fmu.task import checked_task, task_side
 
     options = options or Options()
@@ -93,9 +94,6 @@ def frame_states(
         g = geometry.compute(task, subject, options, source=source, frames=computed)
         which = np.searchsorted(computed, drawn)
         records, time_s = g.frames[which], g.time_s[which]
-    side = task_side(task) or options.side
-    hand_length = float(ShoulderModel(subject, options).segments().loc["hand", "length_m"])
-    hand = nat.BODIES.index("hand")
     hand_force = task[HAND_FORCE_COLUMNS].to_numpy(dtype=float)
     activation = gh_force = None
     if result is not None:
@@ -104,14 +102,39 @@ def frame_states(
                 f"{len(result)} result rows for {len(task)} task frames: expected one row per frame", source=source
             )
         if set(ACTIVATION_COLUMNS) <= set(result.columns):
-            activation = _finite_columns(result, ACTIVATION_COLUMNS, "results")
+            activation = _finite_columns(result, ACTIVATION_COLUMNS, "results")[drawn]
         if set(GH_FORCE_COLUMNS) <= set(result.columns):
             gh_force = _finite_columns(result, GH_FORCE_COLUMNS, "results")
     # one arrow scale for the task: its largest GH force and hand load are drawn at their full length
-    gh_scale = arrow_scale(0.0 if gh_force is None else np.linalg.norm(gh_force, axis=1).max(), GH_ARROW_MAX_M)
-    hand_scale = arrow_scale(np.linalg.norm(hand_force, axis=1).max(), HAND_ARROW_MAX_M)
+    arrows = (
+        arrow_scale(0.0 if gh_force is None else np.linalg.norm(gh_force, axis=1).max(), GH_ARROW_MAX_M),
+        arrow_scale(np.linalg.norm(hand_force, axis=1).max(), HAND_ARROW_MAX_M),
+    )
+    side = task_side(task) or options.side
+    gh_force = None if gh_force is None else gh_force[drawn]
+    states = posed_states(records, hand_force[drawn], subject, options, side, arrows, activation, gh_force)
+    return FrameStates(states, g.frames[0], time_s)
+
+
+def posed_states(
+    records: np.ndarray,
+    hand_force: np.ndarray,
+    subject,
+    options,
+    side: str,
+    arrows: tuple[float, float],
+    activation: np.ndarray | None = None,
+    gh_force: np.ndarray | None = None,
+) -> list[FrameState]:
+    """A FrameState of each geometry record (``geometry.Geometry.frames``) with its frame's hand force (n, 3) and,
+    when given, its activations (n, 38) and GH force (n, 3), drawn on ``side``; ``arrows``: the GH and the hand
+    arrows' scales, m per N (``scene.arrow_scale``: one for the task)."""
+    from shoulder_fmu.model import ShoulderModel
+
+    hand_length = float(ShoulderModel(subject, options).segments().loc["hand", "length_m"])
+    hand = nat.BODIES.index("hand")
     states = []
-    for i, f in zip(drawn, records):
+    for k, f in enumerate(records):
         paths = tuple(f["muscle_path"][m, : f["muscle_npath"][m]] for m in range(len(nat.MUSCLES)))
         grip = f["body_p"][hand] - hand_length * f["body_R"][hand][:, 1]  # the core's grip centre (kinematics.c)
         states.append(
@@ -122,16 +145,16 @@ def frame_states(
                 glenoid_R=f["glenoid_R"],
                 glenoid_centre=f["glenoid_centre"],
                 grip=grip,
-                hand_force=hand_force[i],
-                activation=None if activation is None else activation[i],
-                gh_force=None if gh_force is None else gh_force[i],
+                hand_force=hand_force[k],
+                activation=None if activation is None else activation[k],
+                gh_force=None if gh_force is None else gh_force[k],
                 stability_multiplier=options.stability_multiplier,
                 side=side,
-                gh_arrow_m_per_N=gh_scale,
-                hand_arrow_m_per_N=hand_scale,
+                gh_arrow_m_per_N=arrows[0],
+                hand_arrow_m_per_N=arrows[1],
             )
         )
-    return FrameStates(states, g.frames[0], time_s)
+    return states
 
 
 def write_png(path: str | pathlib.Path, image: np.ndarray) -> pathlib.Path:
