@@ -332,7 +332,6 @@ def cmd_report(args) -> int:
     import tempfile
 
     from shoulder_fmu.analysis import analyze_chunks
-    from shoulder_fmu.formats.common import TaskFile, TaskParts
     from shoulder_fmu.render import OffscreenUnavailable, write_png
     from shoulder_fmu.report import (
         PICTURE_SIZE,
@@ -340,12 +339,13 @@ def cmd_report(args) -> int:
         ReportInfo,
         Thresholds,
         build_report,
+        pick_frames,
         picture_caption,
         render_frame,
     )
-    from shoulder_fmu.report.result import open_result, summarise, whole_task
-    from shoulder_fmu.report.summary import task_axis
-    from shoulder_fmu.task import task_side
+    from shoulder_fmu.report.result import open_result, summarise
+    from shoulder_fmu.report.task_table import spool
+    from shoulder_fmu.task import validate_chunks
     from shoulder_fmu.writers import TableWriter
 
     result = open_result(args.input, RESULT_COLUMNS)
@@ -356,25 +356,28 @@ def cmd_report(args) -> int:
     task_path = args.task if result is not None else args.input
     read = _read_input(args, task_path, parts=True)
     subject = _subject_for(args, read, task_path)
-    task = whole_task(read, str(task_path))
-    options = _options(args, task_side(task))
     output = args.output or pathlib.Path("renders") / f"{args.input.stem}.pdf"
     views = [v.strip() for v in args.views.split(",") if v.strip()]
     thresholds = Thresholds(args.peak_caution, args.peak_high, args.median_caution, args.median_high)
     scratch = tempfile.TemporaryDirectory(prefix="shoulder-fmu-report-")
     try:
+        # the task validated a part at a time and kept in a scratch file, read in parts as often as needed
+        parts = validate_chunks(read, str(task_path), read.header_lines)
+        task = spool(parts, pathlib.Path(scratch.name) / "task.parquet", str(task_path))
+        options = _options(args, task.survey.side)
         if result is None:  # analysed a part at a time, the report's columns kept in a file read in parts
             with TableWriter(pathlib.Path(scratch.name) / "result.parquet") as table:
-                for part in analyze_chunks(TaskParts.of(TaskFile(task)), subject, options, source=str(args.input)):
+                parts = (part for _, part in task.parts())
+                for part in analyze_chunks(parts, subject, options, source=str(args.input)):
                     table.write(part[RESULT_COLUMNS])
             result = dataclasses.replace(open_result(table.path, RESULT_COLUMNS), source=str(args.input))
         if output.suffix.lower() == ".png":
-            axis = task_axis(task)
-            stats = summarise(result, task["time_s"].to_numpy(), axis, args.critical, args.frame)
+            stats = summarise(result, task, task.survey.axis(), args.critical, args.frame)
+            axis, frames = pick_frames(task, stats, options)
             caption = picture_caption(stats, axis, args.frame is not None)
             write_png(
                 output,
-                render_frame(task, stats, subject, options, views, _size(args.size or "800x600"), caption=caption),
+                render_frame(frames, stats, subject, options, views, _size(args.size or "800x600"), caption=caption),
             )
             print(f"wrote {output} ({caption})")
             return EXIT_OK
@@ -407,7 +410,7 @@ def cmd_report(args) -> int:
         return EXIT_FAILURE
     finally:
         scratch.cleanup()
-    print(f"wrote {output}" + (f" and {png}" if png else "") + f" ({len(task)} frames, {subject.label})")
+    print(f"wrote {output}" + (f" and {png}" if png else "") + f" ({task.frames} frames, {subject.label})")
     return EXIT_OK
 
 

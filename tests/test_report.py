@@ -49,7 +49,8 @@ def with_activations(result, values: dict[str, list[float]]):
 
 def stats_of(task, result, **kwargs):
     """The report's numbers of a result table in memory (one part)."""
-    return summarise(report.ResultParts.of_table(result), task.time_s.to_numpy(), summary.task_axis(task), **kwargs)
+    table = report.TaskTable.of_table(task)
+    return summarise(report.ResultParts.of_table(result), table, table.survey.axis(), **kwargs)
 
 
 def pdf_text(path) -> str:
@@ -244,7 +245,7 @@ def test_joint_forces_and_stability_are_reported(tmp_path, job):
 def test_flags_move_with_the_thresholds(job):
     task, result = job
     activations = with_activations(result, {"middle_deltoid": [0.10, 0.40, 0.83, 0.60]})
-    short = summary.exposure(task)
+    short = summary.exposure(summary.task_axis(task))
     default = summary.muscle_table(stats_of(task, activations), report.Thresholds(), short).set_index("element")
     assert default.loc["middle deltoid", "flag"] == "high"
     strict = summary.muscle_table(
@@ -289,14 +290,15 @@ def test_the_axis_is_what_varies_over_the_frames():
 
     sweep = summary.task_axis(load_holding_task(SUBJECT))  # one posture, 0-100 N in 20 N steps
     assert sweep.kind == "load" and sweep.label == "hand load (N)"
-    np.testing.assert_allclose(sweep.values, [0, 20, 40, 60, 80, 100], atol=1e-9)
+    assert sweep.frames == 6
+    np.testing.assert_allclose([sweep.first, sweep.last, sweep.low, sweep.high], [0, 100, 0, 100], atol=1e-9)
     motion = summary.task_axis(make_task(50, dt=0.02, shoulder_elevation_deg=np.linspace(10, 90, 50)))
     assert motion.kind == "time" and motion.label == "time (s)"
     hold = summary.task_axis(make_task(20, dt=0.1, shoulder_elevation_deg=40.0, hand_force_z_N=-20.0))
     assert hold.kind == "time"  # a static hold recorded in time
     postures = summary.task_axis(make_task(3, dt=1.0, shoulder_elevation_deg=[20.0, 80.0, 45.0]))  # 3DSSPP-like
     assert postures.kind == "frame" and postures.at(2) == "frame 2"
-    assert summary.exposure(make_task(3, dt=1.0, shoulder_elevation_deg=[20.0, 80.0, 45.0]), 8.0).sustained is False
+    assert summary.exposure(postures, 8.0).sustained is False
 
 
 def test_every_font_of_the_report_is_embedded(tmp_path, job):
@@ -321,7 +323,7 @@ def test_the_report_speaks_the_users_language(tmp_path, job):
 def test_real_muscle_forces_appear_in_the_report(tmp_path, job):
     task, result = job
     text = pdf_text(build(tmp_path, task, result))
-    table = summary.muscle_table(stats_of(task, result), report.Thresholds(), summary.exposure(task))
+    table = summary.muscle_table(stats_of(task, result), report.Thresholds(), summary.exposure(summary.task_axis(task)))
     top = table.iloc[int(np.argmax(table["peak_pct"]))]
     assert f"{top.element}, {top.peak_pct:.1f} % of capacity" in text
     assert f"{result['gh_force_N'].max():.0f} N" in text

@@ -3,6 +3,7 @@ table, computed here independently with numpy on the whole table (peaks, Jonsson
 times, extremes, the frames beyond capacity), for parts of every size and across a Parquet file's row groups; the
 charts' envelopes keep every bin's extremes across part boundaries."""
 
+import dataclasses
 import shutil
 import subprocess
 
@@ -15,12 +16,15 @@ from support import make_task
 
 import shoulder_fmu as sf
 from shoulder_fmu import _native as nat
-from shoulder_fmu import report
+from shoulder_fmu import analysis, render, report
 from shoulder_fmu import task as task_module
 from shoulder_fmu.cli import main
 from shoulder_fmu.errors import InputError
+from shoulder_fmu.formats import open_task
 from shoulder_fmu.report import charts, summary
 from shoulder_fmu.report.result import ResultParts, summarise
+from shoulder_fmu.report.task_table import TaskTable, spool
+from shoulder_fmu.task import checked_task, validate_chunks
 
 ACTIVATIONS = [f"activation_{m}" for m in nat.MUSCLES]
 
@@ -64,6 +68,11 @@ def synthetic_result(n: int, seed: int = 18) -> pd.DataFrame:
     return table
 
 
+def task_at(time: np.ndarray) -> TaskTable:
+    """A task whose frames are at ``time``."""
+    return TaskTable.of_table(make_task(len(time)).assign(time_s=time))
+
+
 def parts_of(table: pd.DataFrame, sizes) -> ResultParts:
     """The table read in consecutive parts of ``sizes`` rows (repeated), each part read anew on every pass."""
     cuts = np.cumsum([0, *np.resize(sizes, len(table))])
@@ -77,7 +86,8 @@ def parts_of(table: pd.DataFrame, sizes) -> ResultParts:
 def test_a_result_in_parts_gives_the_numbers_of_the_whole_table(n, sizes):
     result = synthetic_result(n)
     time = result["time_s"].to_numpy()
-    stats = summarise(parts_of(result, sizes), time, summary.TaskAxis("time", time), "margin")
+    task = task_at(time)
+    stats = summarise(parts_of(result, sizes), task, task.survey.axis(), "margin")
     pct = 100.0 * result[ACTIVATIONS].to_numpy()
     assert np.array_equal(stats.peak_pct, pct.max(axis=0)) and np.array_equal(stats.peak_frame, pct.argmax(axis=0))
     for k, level in enumerate((0.5, 0.9)):
@@ -104,16 +114,17 @@ def test_a_result_in_parts_gives_the_numbers_of_the_whole_table(n, sizes):
 
 def test_a_result_at_other_times_is_refused_naming_the_rows():
     result = synthetic_result(300)
-    time = result["time_s"].to_numpy()
+    task = task_at(result["time_s"].to_numpy())
+    axis = task.survey.axis()
     held = result.assign(time_s=0.0)  # no frame would weigh anything
     with pytest.raises(InputError, match="300 result rows for 300 task frames, or different times"):
-        summarise(parts_of(held, [64]), time, summary.TaskAxis("time", time))
+        summarise(parts_of(held, [64]), task, axis)
     with pytest.raises(InputError, match="299 result rows for 300 task frames"):
-        summarise(parts_of(result.iloc[:299], [64]), time, summary.TaskAxis("time", time))
+        summarise(parts_of(result.iloc[:299], [64]), task, axis)
     bad = result.copy()
     bad.loc[130, "gh_force_N"] = np.inf
     with pytest.raises(InputError, match="parts row 130, field gh_force_N: NaN or infinite"):
-        summarise(parts_of(bad, [64]), time, summary.TaskAxis("time", time))
+        summarise(parts_of(bad, [64]), task, axis)
 
 
 def test_the_time_levels_weigh_each_frame_by_its_share_of_the_time():
@@ -270,3 +281,154 @@ def test_the_report_of_a_result_file_in_many_row_groups_prints_the_whole_tables_
         ["pdftotext", "-layout", str(tmp_path / "whole.pdf"), "-"], check=True, capture_output=True, text=True
     ).stdout
     assert whole == text
+
+
+# ---- the report of a task read in parts --------------------------------------------------------------------------
+
+
+def reaching_task(n: int, fast_at: int) -> pd.DataFrame:
+    """A dynamic task at 100 Hz: a fast reach (80 deg of elevation in 0.3 s, 500 deg/s at its middle) centred on
+    frame ``fast_at``, slower movement of the other joints, a hand load of 20, 30 or 40 N, changing every second."""
+    t = np.arange(n) * 0.01
+    s = np.clip((t - (fast_at * 0.01 - 0.15)) / 0.3, 0.0, 1.0)
+    return make_task(
+        n,
+        shoulder_elevation_deg=30 + 80 * (10 * s**3 - 15 * s**4 + 6 * s**5) + 10 * np.sin(t),
+        shoulder_plane_of_elevation_deg=60 + 30 * np.sin(t / 1.5),
+        elbow_flexion_deg=60 + 20 * np.sin(2 * t),
+        trunk_flexion_deg=10 * np.sin(t / 4),
+        hand_force_z_N=-(20 + 10 * (np.floor(t) % 3)),
+    )
+
+
+def report_of(task: TaskTable, result: ResultParts, options, frame=None):
+    """What the report takes from a task and its result: its numbers, its axis, the frames it names and the state
+    of the frame it pictures (``report.render_frame``'s, drawn small)."""
+    stats = summarise(result, task, task.survey.axis(), frame=frame)
+    axis, frames = report.pick_frames(task, stats, options)
+    drawn = []
+    posed_states = render.posed_states
+    render.posed_states = lambda *args: drawn.extend(posed_states(*args)) or drawn
+    try:
+        report.render_frame(frames, stats, sf.Subject.percentile("50M"), options, size=(160, 120))
+    finally:
+        render.posed_states = posed_states
+    return stats, axis, frames, drawn[0]
+
+
+def same(a, b) -> bool:
+    """Equal, bit for bit, through dicts, tuples, Series and arrays."""
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(same(a[k], b[k]) for k in a)
+    if isinstance(a, tuple):
+        return len(a) == len(b) and all(same(x, y) for x, y in zip(a, b))
+    if isinstance(a, pd.Series):
+        return a.equals(b)
+    if isinstance(a, np.ndarray):
+        return np.array_equal(a, b)
+    return a == b
+
+
+@pytest.mark.parametrize("frame", [None, 1023, 1024, 1025])
+def test_a_task_read_in_many_small_parts_gives_the_report_of_the_whole_table(tmp_path, monkeypatch, frame):
+    """A dynamic task of 1,500 frames, its file read in parts of 64 frames (kept as read in a scratch file, read
+    back in parts), beside its result in parts of 64: every number of the report, the axis' values and the rows of
+    the frames it names are those of the whole table in memory, bit for bit; the picture's native inputs (the
+    posture filtered over the whole recording: at a frame it depends on its neighbours) are the whole task's to
+    within rounding (the posture's 1e-16 rad, its second differences over 0.01 s 1e-11), and so is what is drawn. Pictured: the critical frame, or a frame in the fast reach on either
+    side of a part boundary (1024 = 16 x 64)."""
+    n, options = 1500, sf.Options()
+    reaching_task(n, fast_at=1024).to_csv(tmp_path / "task.csv", index=False)
+    task = pd.read_csv(tmp_path / "task.csv")  # the numbers as the file has them
+    result = sf.analyze(task, sf.Subject.percentile("50M"), options)
+    whole_stats, whole_axis, whole_frames, whole_drawn = report_of(
+        TaskTable.of_table(task), ResultParts.of_table(result), options, frame
+    )
+
+    monkeypatch.setattr(task_module, "PART_ROWS", 64)
+    read = open_task(tmp_path / "task.csv")
+    kept = spool(validate_chunks(read, "task.csv", read.header_lines), tmp_path / "kept.parquet", "task.csv")
+    assert pq.ParquetFile(tmp_path / "kept.parquet").num_row_groups == -(-n // 64)
+    stats, axis, frames, drawn = report_of(kept, parts_of(result, [64]), options, frame)
+
+    assert stats.shown == (frame if frame is not None else stats.critical[0])
+    for field in dataclasses.fields(stats):
+        assert same(getattr(stats, field.name), getattr(whole_stats, field.name)), field.name
+    assert axis == whole_axis and axis.kind == "time" and stats.shown in axis.known
+    assert set(stats.peak_frame) | {stats.shown, stats.critical[0]} <= set(axis.known)
+    pd.testing.assert_frame_equal(frames.rows, whole_frames.rows)
+    assert frames.largest_hand_load_N == whole_frames.largest_hand_load_N == 40.0
+    # the whole table's inputs are those of analyze (the whole recording filtered at once); in parts, within rounding
+    whole_inputs = analysis.core_inputs(checked_task(task), options)[frames.rows.index]
+    assert np.array_equal(whole_frames.inputs, whole_inputs)
+    np.testing.assert_allclose(frames.inputs, whole_inputs, rtol=0, atol=1e-9)  # accelerations: 1e-11
+    assert np.abs(whole_inputs[:, nat.NIN : nat.NIN + nat.NQ]).max() > 5.0  # rad/s: the reach is fast
+    for field in dataclasses.fields(drawn):
+        ours, theirs = getattr(drawn, field.name), getattr(whole_drawn, field.name)
+        if field.name == "muscle_paths":
+            assert all(np.allclose(p, q, rtol=0, atol=1e-12) for p, q in zip(ours, theirs, strict=True))
+        elif isinstance(ours, np.ndarray):
+            np.testing.assert_allclose(ours, theirs, rtol=0, atol=1e-12, err_msg=field.name)  # m, and rotations
+        else:
+            assert ours == theirs, field.name
+
+
+@pytest.mark.skipif(shutil.which("pdftotext") is None, reason="poppler-utils (pdftotext) not installed")
+def test_the_report_of_a_task_alone_in_parts_prints_what_the_whole_tables_report_prints(tmp_path, monkeypatch):
+    """`report TASK` (analysed first, a part at a time, from the task kept as it was read) with parts of 64
+    frames: the PDF's text of the task and its result reported whole, in memory."""
+    options = ["--size", "160x120", "--frame", "1025"]
+    reaching_task(1500, fast_at=1024).to_csv(tmp_path / "task.csv", index=False)
+    task = pd.read_csv(tmp_path / "task.csv")
+    subject = sf.Subject.percentile("50M")
+    report.build_report(
+        task,
+        sf.analyze(task, subject),
+        subject,
+        sf.Options(),
+        tmp_path / "whole.pdf",
+        report.ReportInfo(task_name="task"),
+        picture_size=(160, 120),
+        frame=1025,
+    )
+    monkeypatch.setattr(task_module, "PART_ROWS", 64)
+    assert main(["report", str(tmp_path / "task.csv"), "-o", str(tmp_path / "parts.pdf"), *options]) == 0
+    text = [
+        subprocess.run(["pdftotext", "-layout", str(tmp_path / f), "-"], check=True, capture_output=True).stdout
+        for f in ("parts.pdf", "whole.pdf")
+    ]
+    assert b"Frame 1025: t = 10.25 s" in text[0] and text[0] == text[1]
+
+
+def test_a_bad_field_late_in_a_task_read_in_parts_is_named_by_its_line(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(task_module, "PART_ROWS", 64)
+    lines = reaching_task(500, fast_at=250).to_csv(index=False).splitlines()
+    fields = lines[402].split(",")
+    fields[7] = "ninety"  # elbow_flexion_deg of the row on line 403
+    lines[402] = ",".join(fields)
+    (tmp_path / "task.csv").write_text("\n".join(lines) + "\n")
+    assert main(["report", str(tmp_path / "task.csv"), "-o", str(tmp_path / "job.pdf")]) != 0
+    assert "task.csv, line 403, field elbow_flexion_deg: 'ninety' is not a finite number" in capsys.readouterr().err
+    assert not (tmp_path / "job.pdf").exists()
+
+
+@pytest.mark.parametrize("parts", [1, 3, 7])
+def test_the_survey_of_a_task_in_parts_finds_the_axis_of_the_whole_table(parts):
+    """The axis found a part at a time is the one of the whole table: a motion in time when the median interval
+    is at most 0.25 s (an even number of intervals, half of them short: the middle two's mean decides, on the
+    limit exactly too), a load sweep, separate postures."""
+    short, long = [0.1] * 5, [0.5] * 5
+    tasks = {
+        "time": make_task(11).assign(time_s=np.cumsum([0.0, *short, *long])),  # middle two 0.1, 0.5: 0.3
+        "frame": make_task(11).assign(time_s=np.cumsum([0.0, *[0.2] * 5, *[0.31] * 5])),  # (0.2 + 0.31) / 2
+        "on the limit": make_task(11).assign(time_s=np.cumsum([0.0, *[0.125] * 5, *[0.375] * 5])),
+        "load": make_task(11, dt=1.0, hand_force_z_N=-np.arange(11.0), shoulder_elevation_deg=30.0),
+    }
+    for name, task in tasks.items():
+        steps = np.diff(task["time_s"].to_numpy())
+        survey = summary.TaskSurvey()
+        for part in np.array_split(np.arange(len(task)), parts):
+            survey.add(task.iloc[part])
+        expected = "load" if name == "load" else "time" if np.median(steps) <= summary.SAMPLED_STEP_S else "frame"
+        assert survey.axis().kind == expected == summary.task_axis(task).kind, name
+    assert [summary.task_axis(t).kind for t in tasks.values()] == ["frame", "frame", "time", "load"]

@@ -11,8 +11,6 @@ import shoulder_fmu as sf
 from shoulder_fmu import analysis, geometry, render, report
 from shoulder_fmu import task as task_module
 from shoulder_fmu.errors import InputError
-from shoulder_fmu.report import summary
-from shoulder_fmu.report.result import summarise
 from shoulder_fmu.task import ValidatedTask, checked_task
 
 SUBJECT = sf.Subject.percentile("50M")
@@ -38,9 +36,6 @@ def bad_reach() -> pd.DataFrame:
 
 BAD = r"row 2, field elbow_flexion_deg: 'forty' is not a finite number"
 RESULT = sf.analyze(reach(), SUBJECT)
-STATS = summarise(
-    report.ResultParts.of_table(RESULT), reach().time_s.to_numpy(), summary.task_axis(reach()), frame=1
-)  # the report's numbers of RESULT, frame 1 pictured
 
 ENTRY_POINTS = {
     "analyze": lambda task: sf.analyze(task, SUBJECT, source="lift"),
@@ -48,7 +43,7 @@ ENTRY_POINTS = {
     "geometry.compute": lambda task: geometry.compute(task, SUBJECT, source="lift"),
     "geometry.compute, some frames": lambda task: geometry.compute(task, SUBJECT, source="lift", frames=[1]),
     "render.frame_states": lambda task: render.frame_states(task, SUBJECT, source="lift"),
-    "report.render_frame": lambda task: report.render_frame(task, STATS, SUBJECT, None, size=SMALL),
+    "report.TaskTable.of_table": lambda task: report.TaskTable.of_table(task, "lift"),
 }
 
 

@@ -3,6 +3,9 @@
     >>> from shoulder_fmu import report
     >>> report.build_report(task, result, subject, options, "renders/job.pdf", report.ReportInfo(task_name="job"))
 
+A long task and its result are read in parts (``report.task_table``, ``report.result``): the report holds a part
+of each at a time and the few frames it names.
+
 The PDF is written to a temporary file beside the target and moved into place only when complete: bad input or
 a failed render leave no partial file.
 """
@@ -20,7 +23,8 @@ from shoulder_fmu import _native as nat
 from shoulder_fmu.errors import InputError
 from shoulder_fmu.report import charts, summary
 from shoulder_fmu.report.result import ResultParts, ResultStats, summarise
-from shoulder_fmu.report.summary import Thresholds
+from shoulder_fmu.report.summary import HAND_FORCE_COLUMNS, TaskAxis, Thresholds
+from shoulder_fmu.report.task_table import TaskFrames, TaskTable, pick
 from shoulder_fmu.run_summary import MARGIN_TOLERANCE
 
 __all__ = [
@@ -28,8 +32,10 @@ __all__ = [
     "RESULT_COLUMNS",
     "ReportInfo",
     "ResultParts",
+    "TaskTable",
     "Thresholds",
     "build_report",
+    "pick_frames",
     "picture_caption",
     "render_frame",
 ]
@@ -77,16 +83,15 @@ def _subject_text(subject) -> str:
     return subject.label
 
 
-def _frames_text(task: pd.DataFrame, axis: summary.TaskAxis) -> str:
-    t = task["time_s"].to_numpy()
+def _frames_text(axis: TaskAxis) -> str:
     if axis.kind == "load":
-        return f"{len(task)} load cases, hand load {axis.values.min():.0f}–{axis.values.max():.0f} N"
+        return f"{axis.frames} load cases, hand load {axis.low:.0f}–{axis.high:.0f} N"
     if axis.kind == "frame":
-        return f"{len(task)} separate posture{'s' * (len(task) != 1)}"
-    return f"{len(task)} ({t[0]:.2f}–{t[-1]:.2f} s)"
+        return f"{axis.frames} separate posture{'s' * (axis.frames != 1)}"
+    return f"{axis.frames} ({axis.first:.2f}–{axis.last:.2f} s)"
 
 
-def _header(info: ReportInfo, subject, options, task: pd.DataFrame, exposure: summary.Exposure):
+def _header(info: ReportInfo, subject, options, exposure: summary.Exposure):
     import shoulder_fmu
 
     rows = [
@@ -99,7 +104,7 @@ def _header(info: ReportInfo, subject, options, task: pd.DataFrame, exposure: su
         ("Mode", "dynamic (inertia included)" if options.dynamics else "static"),
         ("Muscle stress", f"{options.specific_tension_N_per_cm2:g} N/cm² × strength {options.strength_scale:g}"),
         ("Stability ϑ", f"{options.stability_multiplier:g}"),
-        ("Frames", _frames_text(task, exposure.axis)),
+        ("Frames", _frames_text(exposure.axis)),
         ("Exposure", exposure.task_words()),
         ("Software", f"shoulder-fmu {shoulder_fmu.__version__} (native core {nat.sm_version().decode()})"),
     ]
@@ -109,7 +114,8 @@ def _header(info: ReportInfo, subject, options, task: pd.DataFrame, exposure: su
 
 
 def _findings(
-    task: pd.DataFrame,
+    task: TaskTable,
+    frames: TaskFrames,
     stats: ResultStats,
     exposure: summary.Exposure,
     muscles: pd.DataFrame | None,
@@ -117,17 +123,17 @@ def _findings(
 ) -> list[str]:
     axis = exposure.axis
     frame, rule = stats.critical
-    posture = task.iloc[frame]
-    load = summary.hand_load(task)
+    posture = frames.rows.loc[frame]
+    load_low, load_high = task.survey.load_low, task.survey.load_high
     others = ", ".join(f"--critical {r}" for r in summary.CRITICAL_RULES if r != rule)
     lines = [
         f"<b>Critical frame</b>, the frame of {summary.CRITICAL_RULES[rule]} ({others} choose another rule): "
         f"{axis.where(frame)}; posture: plane of elevation "
         f"{posture.shoulder_plane_of_elevation_deg:.0f}°, elevation {posture.shoulder_elevation_deg:.0f}°, elbow "
-        f"flexion {posture.elbow_flexion_deg:.0f}°, hand load {load[frame]:.0f} N.",
-        f"Hand load {load.min():.0f} N throughout the task."
-        if round(load.min()) == round(load.max())
-        else f"Hand load {load.min():.0f}–{load.max():.0f} N over the task.",
+        f"flexion {posture.elbow_flexion_deg:.0f}°, hand load {summary.hand_load(frames.rows.loc[[frame]])[0]:.0f} N.",
+        f"Hand load {load_low:.0f} N throughout the task."
+        if round(load_low) == round(load_high)
+        else f"Hand load {load_low:.0f}–{load_high:.0f} N over the task.",
     ]
     moment = stats.extremes["moment"]
     lines.append(f"Largest external shoulder moment: {moment.value:.1f} N·m at {axis.at(moment.frame)}.")
@@ -219,8 +225,21 @@ def _trimmed(picture: np.ndarray, margin: int = 8) -> np.ndarray:
     return picture[: min(len(picture), drawn[-1] + 1 + margin)] if len(drawn) else picture
 
 
+def pick_frames(task: TaskTable, stats: ResultStats, options) -> tuple[TaskAxis, TaskFrames]:
+    """The frames the report names (the first, the critical and the pictured one, the extremes', the first beyond
+    capacity, each muscle's peak) picked from ``task`` in one pass (``task_table.pick``, with ``options``), and the
+    task's axis knowing its values there."""
+    named = [0, stats.critical[0], stats.shown, *(e.frame for e in stats.extremes.values())]
+    if stats.beyond_capacity is not None and stats.beyond_capacity[1] is not None:
+        named.append(stats.beyond_capacity[1])
+    if stats.peak_frame is not None:
+        named += stats.peak_frame.tolist()
+    frames = pick(task, named, options)
+    return task.survey.axis().naming(frames.rows), frames
+
+
 def render_frame(
-    task,
+    frames: TaskFrames,
     stats: ResultStats,
     subject,
     options,
@@ -230,28 +249,47 @@ def render_frame(
     caption: str | None = None,
 ) -> np.ndarray:
     """The picture of the frame ``stats.shown`` (views with legend, ``caption`` above) as an RGB array: its
-    geometry from the task, its activations and GH force from its result row, the GH arrow at the task's scale."""
-    from shoulder_fmu import render
+    geometry from its native inputs (``frames``: picked with it and the first frame, on which the bones are
+    fitted), its activations and GH force from its result row, the GH arrow at the task's scale."""
+    from shoulder_fmu import geometry, render
+    from shoulder_fmu.analysis import with_task_side
+    from shoulder_fmu.model import Options, ShoulderModel
     from shoulder_fmu.render import GH_FORCE_COLUMNS
-    from shoulder_fmu.render.scene import GH_ARROW_MAX_M, arrow_scale, check_views
+    from shoulder_fmu.render.scene import GH_ARROW_MAX_M, HAND_ARROW_MAX_M, arrow_scale, check_views
+    from shoulder_fmu.task import TIME_COLUMN
 
     views = check_views(views)
-    states = render.frame_states(task, subject, options, frames=[stats.shown])
-    state, row = states[0], stats.shown_row
+    options = with_task_side(options or Options(), frames.rows)
+    computed = np.unique([0, stats.shown])
+    time = frames.rows.loc[computed, TIME_COLUMN].to_numpy()
+    model = ShoulderModel(subject, options)
+    g = geometry.of_inputs(model, frames.inputs_of(computed), time, computed, frames.source)
+    row = stats.shown_row
+    activation = gh_force = None
     if set(summary.ACTIVATION_COLUMNS) <= stats.columns:
-        state = dataclasses.replace(state, activation=row[summary.ACTIVATION_COLUMNS].to_numpy(dtype=float))
+        activation = row[summary.ACTIVATION_COLUMNS].to_numpy(dtype=float)[None]
     if set(GH_FORCE_COLUMNS) <= stats.columns:
-        state = dataclasses.replace(
-            state,
-            gh_force=row[GH_FORCE_COLUMNS].to_numpy(dtype=float),
-            gh_arrow_m_per_N=arrow_scale(stats.largest_gh_force_N, GH_ARROW_MAX_M),
-        )
-    with render.Renderer(states.fit_frame, bones_dir) as renderer:
+        gh_force = row[GH_FORCE_COLUMNS].to_numpy(dtype=float)[None]
+    arrows = (
+        arrow_scale(stats.largest_gh_force_N, GH_ARROW_MAX_M),
+        arrow_scale(frames.largest_hand_load_N, HAND_ARROW_MAX_M),
+    )
+    (state,) = render.posed_states(
+        g.frames[computed == stats.shown],
+        frames.rows.loc[[stats.shown], HAND_FORCE_COLUMNS].to_numpy(dtype=float),
+        subject,
+        options,
+        options.side,
+        arrows,
+        activation,
+        gh_force,
+    )
+    with render.Renderer(g.frames[0], bones_dir) as renderer:
         return renderer.figure(state, views, size, caption=caption).image
 
 
 def build_report(
-    task: pd.DataFrame,
+    task: pd.DataFrame | TaskTable,
     result: pd.DataFrame | ResultParts,
     subject,
     options,
@@ -267,28 +305,29 @@ def build_report(
     source: str = "results",
 ) -> pathlib.Path:
     """Write the PDF report of ``result`` (a result table of ``task``, same frames; a long one as ResultParts,
-    read a part at a time) to ``path``; with ``png_path`` also the picture as PNG. The picture shows ``frame``
-    (index), by default the critical frame by the rule ``critical`` (a key of ``summary.CRITICAL_RULES``).
-    Returns the PDF path."""
+    read a part at a time, and its task as a TaskTable) to ``path``; with ``png_path`` also the picture as PNG. The
+    picture shows ``frame`` (index), by default the critical frame by the rule ``critical`` (a key of
+    ``summary.CRITICAL_RULES``). Returns the PDF path."""
     from shoulder_fmu.render import write_png
     from shoulder_fmu.render.scene import check_views
     from shoulder_fmu.report.pdf import png_bytes, write_pdf
-    from shoulder_fmu.task import checked_task
     from shoulder_fmu.writers import write_atomically
 
     path = pathlib.Path(path)
     if path.suffix.lower() != ".pdf":
         raise InputError(f"report file {path.name!r}: expected a .pdf name", source=str(path))
     check_views(views)
-    task = checked_task(task, "task")  # once: the picture's geometry takes it as it is
+    if not isinstance(task, TaskTable):
+        task = TaskTable.of_table(task)  # validated once: the picture's native inputs take it as it is
     if isinstance(result, pd.DataFrame):
         result = ResultParts.of_table(result, source)
-    exposure = summary.exposure(task, info.work_period_h)
-    axis = exposure.axis
-    stats = summarise(result, task["time_s"].to_numpy(), axis, critical, frame)
+    exposure = summary.exposure(task.survey.axis(), info.work_period_h)
+    stats = summarise(result, task, exposure.axis, critical, frame)
+    axis, frames = pick_frames(task, stats, options)
+    exposure = dataclasses.replace(exposure, axis=axis)
     muscles = summary.muscle_table(stats, thresholds, exposure) if stats.peak_pct is not None else None
     caption = picture_caption(stats, axis, frame is not None)
-    picture = render_frame(task, stats, subject, options, views, picture_size, bones_dir, caption)
+    picture = render_frame(frames, stats, subject, options, views, picture_size, bones_dir, caption)
 
     if muscles is not None:
         muscle_note = (
@@ -345,8 +384,8 @@ def build_report(
         path,
         lambda tmp: write_pdf(
             tmp,
-            _header(info, subject, options, task, exposure),
-            _findings(task, stats, exposure, muscles, thresholds),
+            _header(info, subject, options, exposure),
+            _findings(task, frames, stats, exposure, muscles, thresholds),
             png_bytes(_trimmed(picture)),
             f"{caption}. {legend}",
             muscles,

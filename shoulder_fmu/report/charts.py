@@ -230,7 +230,7 @@ def top_activations(stats, axis: TaskAxis, count: int = 6, thresholds=None) -> b
     """%-of-capacity over the task of the ``count`` elements with the highest peaks, with the peak thresholds."""
     if not _has(stats, ACTIVATION_COLUMNS):
         return None
-    x0 = axis.values[0]
+    x0 = axis.first
     order = np.argsort(-stats.peak_pct)[:count]
     fig, axes = _figure(1, 1, 2.8)
     ax = axes[0, 0]

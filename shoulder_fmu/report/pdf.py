@@ -124,7 +124,7 @@ def _muscle_table(table: pd.DataFrame, axis) -> Table:
     def at(r) -> str:  # an element that never pulls (peak below 0.05 %) has no place of peak
         if r.peak_pct < 0.05:
             return "—"
-        value = axis.values[int(r.peak_frame)]
+        value = axis.value(int(r.peak_frame))
         return f"{value:.2f}" if timed else f"{value:.0f}"
 
     rows = [head]

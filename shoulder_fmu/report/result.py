@@ -1,9 +1,11 @@
 """A result table as the report reads it: in consecutive parts, as often as it needs (``ResultParts``: a Parquet or
 CSV file a part at a time, or a table in memory as one part), and everything the report takes from it in a few
 passes that hold a part at a time (``summarise``, docs/streaming.md): the checks, each muscle's peak and time levels,
-the critical frames, the findings' extremes, the charts' envelopes and the drawn frame's row.
+the critical frames, the findings' extremes, the charts' envelopes and the drawn frame's row, with the task's
+times and axis values read beside it (``task_table.TaskTable``).
 
-    >>> stats = summarise(ResultParts.of_table(result), task["time_s"].to_numpy(), summary.task_axis(task))
+    >>> task = TaskTable.of_table(task)
+    >>> stats = summarise(ResultParts.of_table(result), task, task.survey.axis())
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import pathlib
 from collections.abc import Callable, Iterable, Iterator
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
@@ -33,6 +36,10 @@ from shoulder_fmu.report.summary import (
     critical_series,
     time_weights,
 )
+from shoulder_fmu.task import TIME_COLUMN
+
+if TYPE_CHECKING:  # task_table reads its scratch file with parquet_parts, from here
+    from shoulder_fmu.report.task_table import TaskTable
 
 #: What reading a table that is not one raises.
 _UNREADABLE = (UnicodeDecodeError, pd.errors.ParserError, ValueError, OSError)
@@ -94,31 +101,19 @@ def open_result(path: pathlib.Path, columns: list[str]) -> ResultParts | None:
             with pd.read_csv(path, usecols=columns, chunksize=task.PART_ROWS) as parts:
                 yield from parts
             return
-        with pq.ParquetFile(path, pre_buffer=False) as file:  # pre-buffering held 2.4 times the memory
-            for batch in file.iter_batches(batch_size=task.PART_ROWS, columns=columns, use_threads=False):
-                yield batch.to_pandas()
+        yield from parquet_parts(path, columns)
 
     return ResultParts(wanted, read, source)
 
 
-def whole_task(parts, source: str = "task") -> task.ValidatedTask:
-    """A task read a part at a time (``formats.open_task``), validated a part at a time, as one table: the
-    report's findings and picture take the whole task (the picture's geometry filters the whole recording). Each
-    column is filled as the parts come, in arrays of the file's ``frames``: concatenating the parts would hold
-    them and their copy (an 8 h task of 374 MB took 1.0 GB so, 1.8 GB read whole)."""
-    columns, done = None, 0
-    for part in task.validate_chunks(parts, source, parts.header_lines):
-        if columns is None:
-            columns = {c: np.empty(max(parts.frames, len(part)), dtype=part[c].to_numpy().dtype) for c in part}
-        end = done + len(part)
-        if end > len(columns[next(iter(columns))]):  # more rows than counted: room for twice as many
-            columns = {
-                c: np.concatenate([v[:done], np.empty(2 * end - done, dtype=v.dtype)]) for c, v in columns.items()
-            }
-        for c, values in columns.items():
-            values[done:end] = part[c].to_numpy()
-        done = end
-    return task.ValidatedTask(pd.DataFrame({c: v[:done] for c, v in columns.items()}, copy=False))
+def parquet_parts(path: pathlib.Path, columns: list[str] | None = None) -> Iterator[pd.DataFrame]:
+    """The ``columns`` (default all) of a Parquet file, task.PART_ROWS rows at a time (fewer at the end of a row
+    group)."""
+    import pyarrow.parquet as pq
+
+    with pq.ParquetFile(path, pre_buffer=False) as file:  # pre-buffering held 2.4 times the memory
+        for batch in file.iter_batches(batch_size=task.PART_ROWS, columns=columns, use_threads=False):
+            yield batch.to_pandas()
 
 
 @dataclasses.dataclass(frozen=True)
@@ -174,17 +169,35 @@ def _weighted(parts: Iterator[tuple[int, dict[str, np.ndarray]]], weighted: bool
         yield *held, time_weights(held[1]["time_s"], before, None)
 
 
+class _Rows:
+    """Consecutive arrays (a task's column, a part at a time) taken a given number of values at a time: the task's
+    values beside the rows of a result read in other parts."""
+
+    def __init__(self, arrays: Iterator[np.ndarray]):
+        self._arrays, self._held = arrays, np.empty(0)
+
+    def take(self, count: int) -> np.ndarray:
+        """The next ``count`` values (fewer where the arrays end)."""
+        pieces = [self._held]
+        while sum(map(len, pieces)) < count and (values := next(self._arrays, None)) is not None:
+            pieces.append(values)
+        joined = np.concatenate(pieces) if len(pieces) > 1 else pieces[0]
+        self._held = joined[count:]
+        return joined[:count]
+
+
 def _pct(part: dict[str, np.ndarray]) -> np.ndarray:
     return 100.0 * np.column_stack([part[c] for c in ACTIVATION_COLUMNS])
 
 
 def summarise(
-    result: ResultParts, task_time: np.ndarray, axis: TaskAxis, critical: str = "gh", frame: int | None = None
+    result: ResultParts, task: TaskTable, axis: TaskAxis, critical: str = "gh", frame: int | None = None
 ) -> ResultStats:
-    """The report's numbers of ``result``, the result table of a task whose frames are at ``task_time`` and whose
-    axis is ``axis`` (``summary.task_axis``), with the critical frame by the rule ``critical`` and the frame
-    ``frame`` pictured (default the critical one). Two passes over the parts (checks and extremes, then the
-    envelopes and the pictured row), four when the time levels are needed (``summary.TimeLevels``)."""
+    """The report's numbers of ``result``, the result table of ``task`` whose axis is ``axis``
+    (``summary.TaskSurvey``), with the critical frame by the rule ``critical`` and the frame ``frame`` pictured
+    (default the critical one). Two passes over the parts (checks and extremes, with the task's times;
+    then the envelopes, with the task's axis values, and the pictured row), four when the time levels are needed
+    (``summary.TimeLevels``)."""
     source, columns = result.source, set(result.columns)
     check_result_columns(columns, source)
     muscles = set(ACTIVATION_COLUMNS) <= columns
@@ -196,10 +209,12 @@ def summarise(
     peak = peak_frame = None
     beyond, first_beyond = 0, None
     largest_gh, margin_high = 0.0, -np.inf
+    task_time = _Rows(part[TIME_COLUMN].to_numpy(dtype=float) for _, part in task.parts([TIME_COLUMN]))
     for first, part, weights in _weighted(result.parts(), levels is not None):
         time = part["time_s"]
         rows = first + len(time)
-        same_times = same_times and rows <= len(task_time) and np.allclose(time, task_time[first:rows])
+        expected = task_time.take(len(time))
+        same_times = same_times and len(expected) == len(time) and np.allclose(time, expected)
         for rule, values in critical_series(part).items():
             k = int(np.argmin(values) if rule in LOWEST_RULES else np.argmax(values))
             value, known = float(values[k]), best.get(rule)
@@ -227,10 +242,9 @@ def summarise(
             margin_high = max(margin_high, float(part["gh_stability_margin"].max()))
     if rows == 0:
         raise InputError("the result table has no rows: expected at least one frame", source=source)
-    if rows != len(task_time) or not same_times:
+    if rows != task.frames or not same_times:
         raise InputError(
-            f"{rows} result rows for {len(task_time)} task frames, or different times: expected the result of this "
-            "task",
+            f"{rows} result rows for {task.frames} task frames, or different times: expected the result of this task",
             source=source,
         )
     if levels is not None:
@@ -240,8 +254,9 @@ def summarise(
 
     lines = {key: charts.Envelope(rows) for key in charts.SERIES if set(key) <= columns}
     shown_row = None
+    axis_values = _Rows(axis.of(part, first) for first, part in task.parts(axis.columns))
     for first, part, weights in _weighted(result.parts(), levels is not None):
-        x = axis.values[first : first + len(part["time_s"])]
+        x = axis_values.take(len(part["time_s"]))
         for key, line in lines.items():
             line.add(x, charts.series(part, key))
         if first <= shown < first + len(x):

@@ -5,6 +5,7 @@ levels with flags, the critical frame by a stated rule, and the task's peaks (do
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 
 import numpy as np
 import pandas as pd
@@ -12,6 +13,7 @@ import pandas as pd
 from shoulder_fmu import _native as nat
 from shoulder_fmu.errors import InputError
 from shoulder_fmu.run_summary import display_name
+from shoulder_fmu.task import TIME_COLUMN, task_side
 
 ACTIVATION_COLUMNS = [f"activation_{m}" for m in nat.MUSCLES]
 MOMENT_COLUMNS = ["shoulder_moment_x_Nm", "shoulder_moment_y_Nm", "shoulder_moment_z_Nm"]
@@ -69,21 +71,51 @@ class Thresholds:
 class TaskAxis:
     """What varies over a task's frames, for the x axis of its charts and to say where a value occurs: ``kind``
     'time' (a motion or hold sampled in time: time_s), 'load' (one posture under a changing hand load: its
-    magnitude, N) or 'frame' (separate postures: the frame index)."""
+    magnitude, N) or 'frame' (separate postures: the frame index); ``frames`` how many; ``first``, ``last``,
+    ``low`` and ``high`` its first, last, smallest and largest value; ``known`` its value at the frames the report
+    names (``naming``: a long task's values are not held)."""
 
     kind: str
-    values: np.ndarray
+    frames: int
+    first: float
+    last: float
+    low: float
+    high: float
+    known: Mapping[int, float] = dataclasses.field(default_factory=dict)
 
     @property
     def label(self) -> str:
         return {"time": "time (s)", "load": "hand load (N)", "frame": "frame"}[self.kind]
 
+    @property
+    def columns(self) -> list[str]:
+        """The task columns its values come from (``of``; of a 'frame' axis, time_s: the frames' count)."""
+        return HAND_FORCE_COLUMNS if self.kind == "load" else [TIME_COLUMN]
+
+    def of(self, part: pd.DataFrame, first: int) -> np.ndarray:
+        """Its values at the frames of ``part``, a part of the task (its ``columns``) from frame ``first`` on."""
+        if self.kind == "time":
+            return part[TIME_COLUMN].to_numpy(dtype=float)
+        if self.kind == "load":
+            return hand_load(part)
+        return np.arange(first, first + len(part), dtype=float)
+
+    def naming(self, rows: pd.DataFrame) -> TaskAxis:
+        """The axis knowing its values at the frames of ``rows`` (rows of the task table, indexed by frame)."""
+        if self.kind == "frame":
+            return self
+        return dataclasses.replace(self, known=dict(zip(rows.index.tolist(), self.of(rows, 0).tolist())))
+
+    def value(self, frame: int) -> float:
+        """Its value at a frame it knows (``naming``); any frame's index on a 'frame' axis."""
+        return float(frame) if self.kind == "frame" else self.known[frame]
+
     def at(self, frame: int) -> str:
         """Where a frame is, in the axis' terms: 't = 1.40 s', 'hand load 80 N', 'frame 3'."""
         if self.kind == "time":
-            return f"t = {self.values[frame]:.2f} s"
+            return f"t = {self.value(frame):.2f} s"
         if self.kind == "load":
-            return f"hand load {self.values[frame]:.0f} N"
+            return f"hand load {self.value(frame):.0f} N"
         return f"frame {frame}"
 
     def where(self, frame: int) -> str:
@@ -101,19 +133,72 @@ def hand_load(task: pd.DataFrame) -> np.ndarray:
     return np.concatenate([np.linalg.norm(force, axis=1) for force in forces]) if len(task) else np.empty(0)
 
 
+class TaskSurvey:
+    """What a report says of a whole task, found from its parts as they come (``add`` each validated part, in
+    order), holding none of them: its axis (``axis``: a load sweep when the posture stays the same and the hand
+    load rises, or falls, from frame to frame; a motion in time when the median interval between frames is at
+    most SAMPLED_STEP_S; else separate postures), the range of its hand load and its side."""
+
+    def __init__(self):
+        self.frames = 0
+        self.side: str | None = None
+        self.load_low, self.load_high = np.inf, -np.inf
+        self._time = self._load = (np.nan, np.nan)  # the first and the last frame's
+        self._rising = self._falling = True  # the hand load from frame to frame
+        self._posture: dict[str, tuple[float, float]] = {}  # each angle's smallest and largest value
+        # the median interval is at most SAMPLED_STEP_S exactly when at least half the intervals are, or (an even
+        # count) when half are and the middle two average to at most it: the count, the longest of those at most
+        # it and the shortest of the others decide
+        self._short_steps, self._longest_short, self._shortest_long = 0, -np.inf, np.inf
+
+    def add(self, part: pd.DataFrame) -> None:
+        time, load = part[TIME_COLUMN].to_numpy(dtype=float), hand_load(part)
+        if self.frames == 0:
+            self.side = task_side(part)
+            self._time, self._load = (time[0], np.nan), (load[0], np.nan)
+        steps = np.diff(time, prepend=self._time[1]) if self.frames else np.diff(time)
+        load_steps = np.diff(load, prepend=self._load[1]) if self.frames else np.diff(load)
+        self.frames += len(part)
+        self._time, self._load = (self._time[0], time[-1]), (self._load[0], load[-1])
+        self._rising = self._rising and bool(np.all(load_steps > 1e-9))
+        self._falling = self._falling and bool(np.all(load_steps < -1e-9))
+        self.load_low, self.load_high = min(self.load_low, load.min()), max(self.load_high, load.max())
+        for c in part.columns:
+            if c.endswith("_deg"):
+                values = part[c].to_numpy(dtype=float)
+                low, high = self._posture.get(c, (np.inf, -np.inf))
+                self._posture[c] = (min(low, values.min()), max(high, values.max()))
+        short = steps <= SAMPLED_STEP_S
+        self._short_steps += int(short.sum())
+        if short.any():
+            self._longest_short = max(self._longest_short, float(steps[short].max()))
+        if not short.all():
+            self._shortest_long = min(self._shortest_long, float(steps[~short].min()))
+
+    def _median_step_is_short(self) -> bool:
+        """np.median(np.diff(time)) <= SAMPLED_STEP_S, of the whole task."""
+        steps, short = self.frames - 1, self._short_steps
+        if 2 * short != steps:
+            return 2 * short > steps
+        return (self._longest_short + self._shortest_long) / 2 <= SAMPLED_STEP_S
+
+    def axis(self) -> TaskAxis:
+        if self.frames > 1:
+            posture_range = max(high - low for low, high in self._posture.values())
+            if posture_range < 1e-6 and (self._rising or self._falling):
+                first, last = self._load
+                return TaskAxis("load", self.frames, first, last, self.load_low, self.load_high)
+            if self._median_step_is_short():
+                first, last = self._time
+                return TaskAxis("time", self.frames, first, last, first, last)
+        return TaskAxis("frame", self.frames, 0.0, self.frames - 1.0, 0.0, self.frames - 1.0)
+
+
 def task_axis(task: pd.DataFrame) -> TaskAxis:
-    """A load sweep when the posture stays the same and the hand load rises (or falls) from frame to frame; a
-    motion in time when the frames are at most SAMPLED_STEP_S apart; else separate postures."""
-    time = task["time_s"].to_numpy(dtype=float)
-    load = hand_load(task)
-    posture_range = max(np.ptp(task[c].to_numpy(dtype=float)) for c in task.columns if c.endswith("_deg"))
-    if len(task) > 1:
-        steps = np.diff(load)
-        if posture_range < 1e-6 and (np.all(steps > 1e-9) or np.all(steps < -1e-9)):
-            return TaskAxis("load", load)
-        if np.median(np.diff(time)) <= SAMPLED_STEP_S:
-            return TaskAxis("time", time)
-    return TaskAxis("frame", np.arange(len(task), dtype=float))
+    """The axis of a validated task table (``TaskSurvey``)."""
+    survey = TaskSurvey()
+    survey.add(task)
+    return survey.axis()
 
 
 @dataclasses.dataclass(frozen=True)
@@ -129,7 +214,7 @@ class Exposure:
     @property
     def duration_s(self) -> float | None:
         """The task's duration when its frames are a motion in time, else None."""
-        return float(self.axis.values[-1] - self.axis.values[0]) if self.axis.kind == "time" else None
+        return self.axis.last - self.axis.first if self.axis.kind == "time" else None
 
     @property
     def sustained(self) -> bool:
@@ -141,7 +226,7 @@ class Exposure:
     def task_words(self) -> str:
         """'a short task of 2.00 s', 'sustained work (a 2.00 s task repeated for 8 h)', 'a load sweep of 6 load
         cases', '4 separate postures'."""
-        n = len(self.axis.values)
+        n = self.axis.frames
         if self.axis.kind == "load":
             return f"a load sweep of {n} load cases"
         if self.axis.kind == "frame":
@@ -173,12 +258,12 @@ class Exposure:
         )
 
 
-def exposure(task: pd.DataFrame, work_period_h: float | None = None) -> Exposure:
-    """The exposure of ``task``; ``work_period_h``: how long the task is repeated without a break (default: its
-    own duration)."""
+def exposure(axis: TaskAxis, work_period_h: float | None = None) -> Exposure:
+    """The exposure of a task of the axis ``axis``; ``work_period_h``: how long the task is repeated without a
+    break (default: its own duration)."""
     if work_period_h is not None and not (np.isfinite(work_period_h) and 0.0 < work_period_h <= 24.0):
         raise InputError(f"{work_period_h} h: expected a work period of 0-24 hours", field="work_period_h")
-    return Exposure(task_axis(task), work_period_h)
+    return Exposure(axis, work_period_h)
 
 
 def time_weights(time: np.ndarray, before: float | None = None, after: float | None = None) -> np.ndarray:
