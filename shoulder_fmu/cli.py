@@ -363,7 +363,7 @@ def cmd_report(args) -> int:
     try:
         # the task validated a part at a time and kept in a scratch file, read in parts as often as needed
         parts = validate_chunks(read, str(task_path), read.header_lines)
-        task = spool(parts, pathlib.Path(scratch.name) / "task.parquet", str(task_path))
+        task = spool(parts, pathlib.Path(scratch.name) / "task.arrow", str(task_path))
         options = _options(args, task.survey.side)
         if result is None:  # analysed a part at a time, the report's columns kept in a file read in parts
             with TableWriter(pathlib.Path(scratch.name) / "result.parquet") as table:

@@ -347,8 +347,8 @@ def test_a_task_read_in_many_small_parts_gives_the_report_of_the_whole_table(tmp
 
     monkeypatch.setattr(task_module, "PART_ROWS", 64)
     read = open_task(tmp_path / "task.csv")
-    kept = spool(validate_chunks(read, "task.csv", read.header_lines), tmp_path / "kept.parquet", "task.csv")
-    assert pq.ParquetFile(tmp_path / "kept.parquet").num_row_groups == -(-n // 64)
+    kept = spool(validate_chunks(read, "task.csv", read.header_lines), tmp_path / "kept.arrow", "task.csv")
+    assert [len(part) for _, part in kept.parts(["time_s"])] == [64] * (n // 64) + [n % 64]
     stats, axis, frames, drawn = report_of(kept, parts_of(result, [64]), options, frame)
 
     assert stats.shown == (frame if frame is not None else stats.critical[0])

@@ -684,10 +684,7 @@ def test_the_report_of_a_long_streamed_result_reads_its_columns_and_one_frames_g
     monkeypatch.setattr(
         pq.ParquetFile,
         "iter_batches",
-        lambda self, columns=None, **kw: (
-            read_columns.append(("shoulder_moment_x_Nm" in self.schema_arrow.names, columns))
-            or iter_batches(self, columns=columns, **kw)
-        ),
+        lambda self, columns=None, **kw: read_columns.append(columns) or iter_batches(self, columns=columns, **kw),
     )
     monkeypatch.setattr(
         ShoulderModel, "run_geometry", lambda self, x: geometry_frames.append(len(x)) or run_geometry(self, x)
@@ -709,12 +706,8 @@ def test_the_report_of_a_long_streamed_result_reads_its_columns_and_one_frames_g
     )
     # a pass for the checks and extremes, one for the charts and the pictured row, two more of the activations for
     # the time levels: never a column it does not use
-    result_reads = [sorted(columns) for of_result, columns in read_columns if of_result]
-    assert result_reads[:2] == [sorted(report.RESULT_COLUMNS)] * 2
-    assert result_reads[2:] == [sorted(["time_s", *summary.ACTIVATION_COLUMNS])] * 2
-    # the task, kept in a scratch file as it was read and checked: its times beside the result's first two passes,
-    # then every column once to pick the frames the report names
-    assert [columns for of_result, columns in read_columns if not of_result] == [["time_s"], ["time_s"], None]
+    assert [sorted(c) for c in read_columns[:2]] == [sorted(report.RESULT_COLUMNS)] * 2
+    assert [sorted(c) for c in read_columns[2:]] == [sorted(["time_s", *summary.ACTIVATION_COLUMNS])] * 2
     assert geometry_frames == [2]
     whole = pd.read_parquet(tmp_path / "result.parquet")
     report.build_report(

@@ -13,7 +13,6 @@ from __future__ import annotations
 import dataclasses
 import pathlib
 from collections.abc import Callable, Iterable, Iterator
-from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
@@ -36,10 +35,8 @@ from shoulder_fmu.report.summary import (
     critical_series,
     time_weights,
 )
+from shoulder_fmu.report.task_table import TaskTable
 from shoulder_fmu.task import TIME_COLUMN
-
-if TYPE_CHECKING:  # task_table reads its scratch file with parquet_parts, from here
-    from shoulder_fmu.report.task_table import TaskTable
 
 #: What reading a table that is not one raises.
 _UNREADABLE = (UnicodeDecodeError, pd.errors.ParserError, ValueError, OSError)
@@ -101,19 +98,11 @@ def open_result(path: pathlib.Path, columns: list[str]) -> ResultParts | None:
             with pd.read_csv(path, usecols=columns, chunksize=task.PART_ROWS) as parts:
                 yield from parts
             return
-        yield from parquet_parts(path, columns)
+        with pq.ParquetFile(path, pre_buffer=False) as file:  # pre-buffering held 2.4 times the memory
+            for batch in file.iter_batches(batch_size=task.PART_ROWS, columns=columns, use_threads=False):
+                yield batch.to_pandas()
 
     return ResultParts(wanted, read, source)
-
-
-def parquet_parts(path: pathlib.Path, columns: list[str] | None = None) -> Iterator[pd.DataFrame]:
-    """The ``columns`` (default all) of a Parquet file, task.PART_ROWS rows at a time (fewer at the end of a row
-    group)."""
-    import pyarrow.parquet as pq
-
-    with pq.ParquetFile(path, pre_buffer=False) as file:  # pre-buffering held 2.4 times the memory
-        for batch in file.iter_batches(batch_size=task.PART_ROWS, columns=columns, use_threads=False):
-            yield batch.to_pandas()
 
 
 @dataclasses.dataclass(frozen=True)

@@ -1,6 +1,5 @@
 """A task as the report reads it: validated once, then read in consecutive parts as often as the report needs
-(``TaskTable``: a task file's validated parts kept in a scratch Parquet file, ``spool``, or a table in memory as
-one part), with what the report says of the whole task found as it is first read (``summary.TaskSurvey``) and the
+(``TaskTable``: a task file's validated parts kept in a scratch file, ``spool``, or a table in memory as one part), with what the report says of the whole task found as it is first read (``summary.TaskSurvey``) and the
 few frames the report names picked in one more pass (``pick``): the report holds a part of the task, never all of
 it (docs/streaming.md, "Report").
 
@@ -18,7 +17,6 @@ from collections.abc import Callable, Iterable, Iterator
 import numpy as np
 import pandas as pd
 
-from shoulder_fmu.report.result import parquet_parts
 from shoulder_fmu.report.summary import TaskSurvey
 from shoulder_fmu.task import ValidatedTask, checked_task
 
@@ -56,19 +54,29 @@ class TaskTable:
 
 def spool(parts: Iterable[pd.DataFrame], path: pathlib.Path, source: str = "task") -> TaskTable:
     """The task of ``parts`` (validated as they come: ``task.validate_chunks``, whose errors name the task file's
-    line) kept in the Parquet file ``path``, a row group each as they come, and read back from it in parts as the
-    report needs them: neither reading nor validating the task again, whatever its format."""
-    from shoulder_fmu.writers import TableWriter
+    line) kept in the file ``path`` as they come and read back from it in the same parts as the report needs
+    them: neither reading nor validating the task again, whatever its format. The file is Arrow's IPC format, a
+    record batch a part: written and read back at the speed of copying (Parquet's encoding took twice as long, and
+    its snappy compression gains nothing on measured numbers)."""
+    import pyarrow as pa
 
-    survey = TaskSurvey()
-    with TableWriter(path) as table:
+    survey, writer = TaskSurvey(), None
+    try:
         for part in parts:
             survey.add(part)
-            table.write(part)
+            batch = pa.RecordBatch.from_pandas(part, preserve_index=False)
+            writer = writer or pa.ipc.new_file(path, batch.schema)
+            writer.write_batch(batch)
+    finally:
+        if writer is not None:
+            writer.close()
 
     def read(columns: list[str] | None) -> Iterator[pd.DataFrame]:
-        for part in parquet_parts(path, columns):
-            yield part if columns is not None else ValidatedTask(part)
+        with pa.OSFile(str(path)) as file:  # not memory-mapped: the pages read would count as the report's memory
+            batches = pa.ipc.open_file(file)
+            for k in range(batches.num_record_batches):
+                batch = batches.get_batch(k)
+                yield batch.select(columns).to_pandas() if columns is not None else ValidatedTask(batch.to_pandas())
 
     return TaskTable(read, survey, source)
 
