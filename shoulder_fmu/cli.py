@@ -362,7 +362,7 @@ def cmd_report(args) -> int:
     scratch = tempfile.TemporaryDirectory(prefix="shoulder-fmu-report-")
     try:
         # the task validated a part at a time and kept in a scratch file, read in parts as often as needed
-        parts = validate_chunks(read, str(task_path), read.header_lines)
+        parts = validate_chunks(read, str(task_path), read.header_lines, args.ignore_extra_columns)
         task = spool(parts, pathlib.Path(scratch.name) / "task.arrow", str(task_path))
         options = _options(args, task.survey.side)
         if result is None:  # analysed a part at a time, the report's columns kept in a file read in parts

@@ -412,6 +412,15 @@ def test_a_bad_field_late_in_a_task_read_in_parts_is_named_by_its_line(tmp_path,
     assert not (tmp_path / "job.pdf").exists()
 
 
+def test_a_task_with_other_columns_is_reported_when_they_are_to_be_left_out(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(task_module, "PART_ROWS", 64)
+    reaching_task(300, fast_at=150).assign(note_x=1.0).to_csv(tmp_path / "task.csv", index=False)
+    command = ["report", str(tmp_path / "task.csv"), "-o", str(tmp_path / "job.pdf"), "--size", "160x120"]
+    assert main(command) != 0 and "field note_x: unknown column" in capsys.readouterr().err
+    assert main([*command, "--ignore-extra-columns"]) == 0 and (tmp_path / "job.pdf").stat().st_size > 10_000
+    assert "column(s) note_x are not task columns: left out" in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("parts", [1, 3, 7])
 def test_the_survey_of_a_task_in_parts_finds_the_axis_of_the_whole_table(parts):
     """The axis found a part at a time is the one of the whole table: a motion in time when the median interval
