@@ -335,8 +335,8 @@ def test_a_task_read_in_many_small_parts_gives_the_report_of_the_whole_table(tmp
     back in parts), beside its result in parts of 64: every number of the report, the axis' values and the rows of
     the frames it names are those of the whole table in memory, bit for bit; the picture's native inputs (the
     posture filtered over the whole recording: at a frame it depends on its neighbours) are the whole task's to
-    within rounding (the posture's 1e-16 rad, its second differences over 0.01 s 1e-11), and so is what is drawn. Pictured: the critical frame, or a frame in the fast reach on either
-    side of a part boundary (1024 = 16 x 64)."""
+    within rounding (the posture's 1e-16 rad, its second differences over 0.01 s 1e-11), and so is what is drawn.
+    Pictured: the critical frame, or a frame in the fast reach on either side of a part boundary (1024 = 16 x 64)."""
     n, options = 1500, sf.Options()
     reaching_task(n, fast_at=1024).to_csv(tmp_path / "task.csv", index=False)
     task = pd.read_csv(tmp_path / "task.csv")  # the numbers as the file has them
