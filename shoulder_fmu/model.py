@@ -121,12 +121,11 @@ def check_options(subject: Subject, options: Options | None = None) -> None:
 
 
 class ShoulderModel:
-    """The native model scaled to ``subject`` with ``options``, and its data instances: ``run`` keeps the
-    geometry's warm start in one and the solver's in the other (the core's two stages), the other methods use the
-    second alone. ``threads``: 2 runs the two stages in two threads (for a process with a core to spare), 1 in
-    the calling thread (for processes that fill the cores between them, as a batch's workers do: a second thread
-    would only add CPU time: the two stages take about 10 % more of it in two threads than in one, the same
-    as sm_run in one); the numbers are the same."""
+    """The native model scaled to ``subject`` with ``options``, and two data instances: ``run`` keeps the
+    geometry's warm start in one and the solver's in the other (the core's two stages); the other methods use the
+    solver's alone. ``threads``: 2 runs the stages in two threads, for a process with a core to spare; 1 runs them
+    in the calling thread, for processes that fill the cores between them (a batch's workers), since two threads
+    at once take 10-20 % more CPU time. The numbers are the same either way."""
 
     def __init__(self, subject: Subject, options: Options | None = None, threads: int = 2):
         if threads not in (1, 2):
