@@ -7,6 +7,7 @@ import argparse
 import pathlib
 import sys
 import warnings
+from collections.abc import Iterable, Iterator
 
 import pandas as pd
 
@@ -119,6 +120,38 @@ def _write_parts(parts, path: pathlib.Path, frames: int, label: str) -> TableWri
                 f"shoulder-fmu: note: the {out.rows:,} frames done before it stopped are in {out.kept}", file=sys.stderr
             )
     return out
+
+
+class _PassBars:
+    """Progress bars, on a terminal, of the passes a command makes over a long table (more frames than a part), one
+    at a time: a pass read beside another (the task's times beside the results) shows no bar of its own."""
+
+    def __init__(self, frames: int):
+        from shoulder_fmu.task import PART_ROWS
+
+        self.frames, self.enabled, self.busy = frames, sys.stderr.isatty() and frames > PART_ROWS, False
+        self.shown: dict[str, int] = {}  # passes shown, by label
+
+    def over(self, parts: Iterable[pd.DataFrame], label: str) -> Iterator[pd.DataFrame]:
+        """``parts``, one pass, shown as '``label``, pass K' (K counts the passes shown with that label)."""
+        if self.busy or not self.enabled:
+            yield from parts
+            return
+        self.busy = True
+        self.shown[label] = self.shown.get(label, 0) + 1
+        bar = Progress(self.frames, f"{label}, pass {self.shown[label]}", unit="frames")
+        try:
+            for part in parts:
+                yield part
+                bar.update(len(part))
+            bar.finish()
+        finally:
+            bar.stop()
+            self.busy = False
+
+    def each(self, read, label: str):
+        """``read`` (columns -> a table's parts, anew at each call) with every pass shown."""
+        return lambda columns: self.over(read(columns), label)
 
 
 def _add_input_options(p: argparse.ArgumentParser) -> None:
@@ -361,9 +394,13 @@ def cmd_report(args) -> int:
     thresholds = Thresholds(args.peak_caution, args.peak_high, args.median_caution, args.median_high)
     scratch = tempfile.TemporaryDirectory(prefix="shoulder-fmu-report-")
     try:
-        # the task validated a part at a time and kept in a scratch file, read in parts as often as needed
-        parts = validate_chunks(read, str(task_path), read.header_lines, args.ignore_extra_columns)
+        # the task validated a part at a time and kept in a scratch file, read in parts as often as needed; on a
+        # terminal every pass over a long task or result shows its progress
+        bars = _PassBars(read.frames)
+        shown = bars.over(read, "report: the task")
+        parts = validate_chunks(shown, str(task_path), read.header_lines, args.ignore_extra_columns)
         task = spool(parts, pathlib.Path(scratch.name) / "task.arrow", str(task_path))
+        task = dataclasses.replace(task, read=bars.each(task.read, "report: the task"))
         options = _options(args, task.survey.side)
         if result is None:  # analysed a part at a time, the report's columns kept in a file read in parts
             with TableWriter(pathlib.Path(scratch.name) / "result.parquet") as table:
@@ -371,6 +408,7 @@ def cmd_report(args) -> int:
                 for part in analyze_chunks(parts, subject, options, source=str(args.input)):
                     table.write(part[RESULT_COLUMNS])
             result = dataclasses.replace(open_result(table.path, RESULT_COLUMNS), source=str(args.input))
+        result = dataclasses.replace(result, read=bars.each(result.read, "report: the results"))
         if output.suffix.lower() == ".png":
             stats = summarise(result, task, task.survey.axis(), args.critical, args.frame)
             axis, frames = pick_frames(task, stats, options)

@@ -410,6 +410,56 @@ def test_the_progress_bar_shows_on_a_terminal_only(tmp_path, monkeypatch, capsys
     assert "frames" in bar and note.startswith("shoulder-fmu: note: the ") and "line 901" in error
 
 
+def test_the_report_shows_each_pass_over_a_long_task_on_a_terminal_only(tmp_path, monkeypatch, capsys):
+    """One bar at a time, each pass's bar ending at every frame: the task's reading, the result's passes (the
+    task's columns read beside them show none) and the pass that picks the frames to draw."""
+    from shoulder_fmu import cli
+    from shoulder_fmu import task as task_module
+
+    monkeypatch.setattr(task_module, "PART_ROWS", 200)
+    write_task_csv(fast_task(1000), tmp_path / "task.csv")
+    assert cli.main(["analyze", str(tmp_path / "task.csv"), "-o", str(tmp_path / "r.parquet")]) == 0
+    report = [
+        "report",
+        str(tmp_path / "r.parquet"),
+        "--task",
+        str(tmp_path / "task.csv"),
+        "-o",
+        str(tmp_path / "r.pdf"),
+    ]
+    capsys.readouterr()
+    assert cli.main(report) == 0
+    assert capsys.readouterr().err == ""  # not a terminal: quiet
+
+    class Terminal:
+        text = ""
+
+        def write(self, s):
+            Terminal.text += s
+
+        def flush(self):
+            pass
+
+        def isatty(self):
+            return True
+
+    class EveryUpdate(cli.Progress):  # every part drawn, not one a tenth of a second
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            self.every_s = 0.0
+
+    monkeypatch.setattr(cli, "Progress", EveryUpdate)
+    monkeypatch.setattr(sys, "stderr", Terminal())
+    assert cli.main(report) == 0
+    drawn = [line for line in re.split(r"[\r\n]", Terminal.text) if line]
+    labels = [line.split(" [")[0] for line in drawn]
+    passes = [label for k, label in enumerate(labels) if k == 0 or label != labels[k - 1]]
+    assert len(passes) == len(set(passes))  # one bar at a time: no pass drawn again after another
+    assert passes[:2] == ["report: the task, pass 1", "report: the results, pass 1"] and len(passes) >= 4
+    finals = [line for line in drawn if "1,000/1,000 frames (100 %)" in line]
+    assert [line.split(" [")[0] for line in finals] == passes
+
+
 def test_an_opensim_file_through_a_joint_mapping_is_read_a_part_at_a_time(tmp_path, monkeypatch, capsys):
     """A long .mot of joint coordinates (the shipped mapping's sources) read in parts and mapped a part at a time:
     the task of the whole-file reader bit for bit, the task's angles as written, the analysis of the task; an
