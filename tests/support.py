@@ -1,4 +1,5 @@
-"""Helpers shared by the tests: the reference data folder, a task builder and a Dask cluster on loopback."""
+"""Helpers shared by the tests: the reference data folder, a task builder, a Dask cluster on loopback and a text
+stream that keeps what is written to it (stderr, or a terminal)."""
 
 import contextlib
 import pathlib
@@ -10,6 +11,22 @@ from shoulder_fmu.task import INPUT_COLUMNS
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 DATA = REPO / "data"
+
+
+class TextStream:
+    """A stream that keeps what is written to it (``text``); ``terminal``: it says it is a terminal (isatty)."""
+
+    def __init__(self, terminal: bool = False):
+        self.text, self.terminal = "", terminal
+
+    def write(self, s):
+        self.text += s
+
+    def flush(self):
+        pass
+
+    def isatty(self):
+        return self.terminal
 
 
 def make_task(n: int = 1, dt: float = 0.01, **columns) -> pd.DataFrame:

@@ -13,7 +13,7 @@ import time
 import numpy as np
 import pandas as pd
 import pytest
-from support import dask_cluster, make_task
+from support import TextStream, dask_cluster, make_task
 
 import shoulder_fmu as sf
 from shoulder_fmu import batch
@@ -469,17 +469,7 @@ def test_exit_codes_follow_the_error_type_not_its_text(tmp_path, capsys, monkeyp
 
 
 def test_progress_line_counts_runs_and_failures():
-    class Stream:
-        def __init__(self):
-            self.text = ""
-
-        def write(self, s):
-            self.text += s
-
-        def flush(self):
-            pass
-
-    stream = Stream()
+    stream = TextStream()
     bar = Progress(4, stream=stream, every_s=0)
     bar.skip(1)
     bar.update(1, 1)

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from scipy import signal
-from support import dask_cluster, make_task
+from support import TextStream, dask_cluster, make_task
 
 import shoulder_fmu as sf
 from shoulder_fmu import _native as nat
@@ -382,31 +382,20 @@ def test_the_progress_bar_shows_on_a_terminal_only(tmp_path, monkeypatch, capsys
     assert cli.main(["analyze", str(tmp_path / "task.csv"), "-o", str(tmp_path / "r.csv")]) == 0
     assert capsys.readouterr().err == ""  # not a terminal: quiet
 
-    class Terminal:
-        text = ""
-
-        def write(self, s):
-            Terminal.text += s
-
-        def flush(self):
-            pass
-
-        def isatty(self):
-            return True
-
-    monkeypatch.setattr(sys, "stderr", Terminal())
+    terminal = TextStream(terminal=True)
+    monkeypatch.setattr(sys, "stderr", terminal)
     assert cli.main(["analyze", str(tmp_path / "task.csv"), "-o", str(tmp_path / "r.csv")]) == 0
-    lines = Terminal.text.split("\r")
+    lines = terminal.text.split("\r")
     assert len(lines) >= 2 and lines[-1].endswith("\n")
     assert f"{len(task):,}/{len(task):,} frames (100 %)" in lines[-1] and "frames/s" in lines[-1]
-    assert re.search(r"\d+ s left", Terminal.text)
+    assert re.search(r"\d+ s left", terminal.text)
     # stopped by a bad line: the bar's line is ended, the note and the error each on their own line
     text = (tmp_path / "task.csv").read_text().splitlines()
     text[900] = text[900].replace(",", ",x", 1)
     (tmp_path / "bad.csv").write_text("\n".join(text) + "\n")
-    Terminal.text = ""
+    terminal.text = ""
     assert cli.main(["analyze", str(tmp_path / "bad.csv"), "-o", str(tmp_path / "r.csv")]) == 2
-    bar, note, error = Terminal.text.rsplit("\r", 1)[-1].splitlines()
+    bar, note, error = terminal.text.rsplit("\r", 1)[-1].splitlines()
     assert "frames" in bar and note.startswith("shoulder-fmu: note: the ") and "line 901" in error
 
 
@@ -431,27 +420,16 @@ def test_the_report_shows_each_pass_over_a_long_task_on_a_terminal_only(tmp_path
     assert cli.main(report) == 0
     assert capsys.readouterr().err == ""  # not a terminal: quiet
 
-    class Terminal:
-        text = ""
-
-        def write(self, s):
-            Terminal.text += s
-
-        def flush(self):
-            pass
-
-        def isatty(self):
-            return True
-
     class EveryUpdate(cli.Progress):  # every part drawn, not one a tenth of a second
         def __init__(self, *args, **kwargs):
             super().__init__(*args, **kwargs)
             self.every_s = 0.0
 
+    terminal = TextStream(terminal=True)
     monkeypatch.setattr(cli, "Progress", EveryUpdate)
-    monkeypatch.setattr(sys, "stderr", Terminal())
+    monkeypatch.setattr(sys, "stderr", terminal)
     assert cli.main(report) == 0
-    drawn = [line for line in re.split(r"[\r\n]", Terminal.text) if line]
+    drawn = [line for line in re.split(r"[\r\n]", terminal.text) if line]
     labels = [line.split(" [")[0] for line in drawn]
     passes = [label for k, label in enumerate(labels) if k == 0 or label != labels[k - 1]]
     assert len(passes) == len(set(passes))  # one bar at a time: no pass drawn again after another
